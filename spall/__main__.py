@@ -1,0 +1,5 @@
+import sys
+
+from spall.cli import main
+
+sys.exit(main())

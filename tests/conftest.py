@@ -1,0 +1,27 @@
+"""Shared fixtures. Real recordings are read from SPALL_DATA_DIR (default ../shared/data)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+
+
+def data_dir() -> Path:
+    """The real-data folder: $SPALL_DATA_DIR, else ../shared/data beside the project."""
+    env = os.environ.get("SPALL_DATA_DIR")
+    return Path(env) if env else (PROJECT_ROOT.parent / "shared" / "data")
+
+
+@pytest.fixture(scope="session")
+def real_data_dir() -> Path:
+    path = data_dir()
+    if not path.is_dir():
+        pytest.skip(f"real recordings not found at {path} (set SPALL_DATA_DIR to the shared/data folder)")
+    return path
