@@ -1,0 +1,1 @@
+"""Figures (matplotlib, Agg). The reporting layer: no algorithm imports this package."""
