@@ -1,0 +1,537 @@
+"""Fault identification from the squared-envelope spectrum (SES).
+
+Each candidate fault type predicts a comb of lines ``h·f`` (BPFO, BPFI, 2·BSF, FTF from
+:meth:`simulator.bearing.BearingGeometry.fault_frequencies_hz`). Its evidence is the prominence of
+those lines over the local SES background, turned into a probability under the noise-only
+hypothesis and combined over harmonics (Randall & Antoni, MSSP 25 (2011) 485–520, Sec. 3.4 and 5;
+the decision statistic below is ours and documented in :func:`harmonic_evidence`).
+
+The null model: for a stationary Gaussian band, the DFT of the (mean-removed) squared envelope is a
+complex Gaussian at every bin, so SES magnitudes are Rayleigh distributed and a bin exceeds ``ρ``
+times the local median with probability ``2^(−ρ²)``. The largest of ``w`` bins in a search window
+(the slip tolerance) exceeds it with ``p = 1 − (1 − 2^(−ρ²))^w``; the harmonics' ``p`` are combined by
+Fisher's method (``−2 Σ ln p ~ χ²(2H)``). The score is ``−log10`` of the combined ``p``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.fft as sfft
+
+from diagnostics._checks import as_signal, check_fs
+from diagnostics.envelope import squared_envelope
+from diagnostics.filters import bandpass
+from spall.errors import ParameterError
+
+__all__ = [
+    "FAULT_TYPES",
+    "FaultIdentification",
+    "HarmonicLine",
+    "check_fault_frequencies",
+    "harmonic_evidence",
+    "identify_fault",
+]
+
+log = logging.getLogger(__name__)
+
+#: Fault types in the order of BearingGeometry.fault_frequencies_hz.
+FAULT_TYPES = ("outer_race", "inner_race", "ball", "cage")
+
+_LN2 = math.log(2.0)
+#: a fault line that coincides with a shaft harmonic must be this many times more prominent than
+#: the strongest shaft line elsewhere to count as bearing evidence
+_SHAFT_MARGIN = 2.0
+
+
+def check_fault_frequencies(fault_frequencies_hz, *, fs: float | None = None) -> dict[str, float]:
+    """Validate ``{"outer_race": Hz, ...}``: known keys, positive finite values (below fs/2 if given).
+
+    Raises
+    ------
+    ParameterError
+        Empty, not a mapping, unknown key (the message lists the valid ones), bad value.
+    """
+    if not hasattr(fault_frequencies_hz, "items") or len(fault_frequencies_hz) == 0:
+        raise ParameterError(
+            f"fault_frequencies_hz={fault_frequencies_hz!r} must be a non-empty dict such as "
+            "BearingGeometry.fault_frequencies_hz(shaft_speed_hz)"
+        )
+    out = {}
+    for key, value in fault_frequencies_hz.items():
+        if key not in FAULT_TYPES:
+            raise ParameterError(
+                f"unknown fault type {key!r} in fault_frequencies_hz; "
+                f"valid keys: {', '.join(sorted(FAULT_TYPES))}"
+            )
+        try:
+            f = float(value)
+        except (TypeError, ValueError):
+            f = float("nan")
+        if not math.isfinite(f) or f <= 0:
+            raise ParameterError(
+                f"fault_frequencies_hz[{key!r}]={value!r} must be a positive finite frequency in Hz"
+            )
+        if fs is not None and f >= 0.5 * fs:
+            raise ParameterError(
+                f"fault_frequencies_hz[{key!r}]={f:g} Hz is not below fs/2={0.5 * fs:g} Hz (check rpm and fs)"
+            )
+        out[key] = f
+    return out
+
+
+def _check_tolerance(slip_tolerance) -> float:
+    try:
+        tol = float(slip_tolerance)
+    except (TypeError, ValueError):
+        tol = float("nan")
+    if not 0.0 <= tol <= 0.1:
+        raise ParameterError(f"slip_tolerance={slip_tolerance!r} must be in [0, 0.1] (0.01-0.02 is typical)")
+    return tol
+
+
+def _check_n_harmonics(n_harmonics) -> int:
+    if (
+        isinstance(n_harmonics, bool)
+        or not isinstance(n_harmonics, int | np.integer)
+        or not 1 <= n_harmonics <= 20
+    ):
+        raise ParameterError(f"n_harmonics={n_harmonics!r} must be an int in [1, 20] (3 is typical)")
+    return int(n_harmonics)
+
+
+def _log_p_line(rho, w_eff):
+    """ln P(max of w Rayleigh bins > rho · median) — stable for large rho."""
+    q = np.exp(-_LN2 * rho**2)
+    with np.errstate(divide="ignore"):
+        exact = np.log(-np.expm1(w_eff * np.log1p(-np.minimum(q, 1.0 - 1e-16))))
+    approx = np.log(w_eff) - _LN2 * rho**2
+    return np.where(q < 1e-8, approx, exact)
+
+
+def _fisher_log10_sf(log_p):
+    """-log10 of Fisher's combined p for an array (..., H) of ln p (NaN = harmonic not available)."""
+    valid = np.isfinite(log_p)
+    n = valid.sum(axis=-1)
+    y = np.maximum(-np.where(valid, log_p, 0.0).sum(axis=-1), 1e-300)  # X/2, X = -2 Σ ln p ~ χ²(2n)
+    # ln sf_χ²(2y; 2n) = -y + ln Σ_{i<n} y^i / i!   (closed form for even degrees of freedom)
+    i = np.arange(log_p.shape[-1])
+    lgam = np.array([math.lgamma(k + 1) for k in i])
+    terms = np.where(i < n[..., None], i * np.log(y)[..., None] - lgam, -np.inf)
+    top = terms.max(axis=-1)
+    top = np.where(np.isfinite(top), top, 0.0)
+    total = np.exp(terms - top[..., None]).sum(axis=-1)
+    log_sf = -y + top + np.log(np.where(n > 0, total, 1.0))
+    return np.where(n > 0, np.maximum(-log_sf / math.log(10.0), 0.0), 0.0)
+
+
+def harmonic_evidence(
+    ses, df_hz, f0_hz, *, n_harmonics, slip_tolerance, native_df_hz=None, max_hz=None, exclude_hz=()
+):
+    """Prominence of the comb ``h·f0`` (h = 1..n_harmonics) in one or several SES rows.
+
+    Parameters
+    ----------
+    ses : ndarray, shape (..., n_bins)
+        SES magnitudes on the grid ``k·df_hz``.
+    df_hz : float
+        Grid spacing, Hz (may be finer than the record's resolution after zero-padding).
+    f0_hz : float or sequence of float, shape (T,)
+        Nominal line frequency (or several, scored at once), Hz.
+    n_harmonics : int
+    slip_tolerance : float
+        Relative search half-width: harmonic h is searched in ``h·f0·(1 ± tol)`` widened by one
+        native bin for leakage.
+    native_df_hz : float, optional
+        Record resolution ``fs/N`` (default ``df_hz``); sets the number of independent bins ``w``.
+    max_hz : float or ndarray (...), optional
+        Highest usable frequency per row (band width for a band's SES); harmonics whose background
+        window would pass it are marked unavailable (NaN).
+    exclude_hz : sequence of float
+        Frequencies whose search windows are left out (a harmonic whose window contains one of
+        them counts as unavailable).
+
+    Returns
+    -------
+    dict
+        ``score`` (..., [T]) −log10 combined p; ``log_p`` (..., [T], H) ln p per harmonic;
+        ``ratio`` (..., [T], H) peak / local median; ``peak_index`` (..., [T], H) grid index of the
+        peak; ``available`` (..., [T], H). The ``T`` axis is present only for a sequence ``f0_hz``.
+
+    Notes
+    -----
+    The peak must be a local maximum inside the search window (the skirt of a strong line just
+    outside it, e.g. the shaft line next to a cage harmonic, is no evidence for this comb).
+    Background of harmonic h: grid bins within ``max(f0/2, 12 native bins)`` of the search
+    window, excluding the window widened by one native bin; its median estimates the Rayleigh
+    median (robust to the few lines other fault types put there). Vectorised: all lines of all
+    combs are gathered into padded index matrices and reduced at once.
+    """
+    ses = np.asarray(ses, dtype=float)
+    scalar = np.ndim(f0_hz) == 0
+    f0s = np.atleast_1d(np.asarray(f0_hz, dtype=float))
+    native_df = float(native_df_hz if native_df_hz is not None else df_hz)
+    n_bins = ses.shape[-1]
+    lead = ses.shape[:-1]
+    if max_hz is None:
+        max_hz = (n_bins - 1) * df_hz
+    max_hz = np.broadcast_to(np.asarray(max_hz, dtype=float), lead)
+    gap = max(round(native_df / df_hz), 1)
+    n_t, n_h = f0s.size, int(n_harmonics)
+    # per line (T·H of them): search [lo, hi], background [blo, bhi] minus [lo-gap, hi+gap]
+    win_idx, bg_idx, line_ok, w_eff, top_hz = [], [], [], [], []
+    for f0 in f0s:
+        for j in range(n_h):
+            fh = (j + 1) * f0
+            half = slip_tolerance * fh + native_df
+            bg_half = max(0.5 * f0, 12.0 * native_df) + half
+            lo, hi = max(math.floor((fh - half) / df_hz), 1), math.ceil((fh + half) / df_hz)
+            blo, bhi = math.floor((fh - bg_half) / df_hz), math.ceil((fh + bg_half) / df_hz)
+            ok = not any(abs(e - fh) <= half for e in exclude_hz) and blo >= 1 and bhi + 1 < n_bins
+            ok = ok and hi > lo
+            if not ok:
+                lo, hi, blo, bhi = 1, 2, 1, 3
+            win_idx.append(np.arange(lo - 1, hi + 2))
+            bg_idx.append(np.r_[blo : max(lo - gap, blo + 1), hi + 1 + gap : bhi + 1])
+            line_ok.append(ok)
+            w_eff.append(max(1.0, (hi - lo + 1) * df_hz / native_df))
+            top_hz.append(bhi * df_hz)
+
+    def padded(rows):
+        width = max(r.size for r in rows)
+        idx = np.zeros((len(rows), width), dtype=int)
+        mask = np.zeros((len(rows), width), dtype=bool)
+        for i, r in enumerate(rows):
+            idx[i, : r.size], mask[i, : r.size] = r, True
+        return idx, mask
+
+    widx, wmask = padded(win_idx)
+    bidx, bmask = padded(bg_idx)
+    seg = np.where(wmask, ses[..., widx], -np.inf)  # (..., L, W)
+    interior = seg[..., 1:-1]
+    is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
+    cand = np.where(is_max, interior, -np.inf)
+    k = np.argmax(cand, axis=-1)
+    peak = np.take_along_axis(cand, k[..., None], axis=-1)[..., 0]
+    peak = np.where(np.isfinite(peak), peak, 0.0)
+    bg = np.sort(np.where(bmask, ses[..., bidx], np.inf), axis=-1)
+    cnt = bmask.sum(axis=-1)
+    lines = np.arange(cnt.size)
+    med = 0.5 * (bg[..., lines, (cnt - 1) // 2] + bg[..., lines, cnt // 2])
+    ok = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[..., None]) & (med > 0)
+    rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
+    lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan)
+    shape = (*lead, n_t, n_h)
+    out = {
+        "log_p": lp.reshape(shape),
+        "ratio": rho.reshape(shape),
+        "peak_index": widx[:, 1:-1][lines, k].reshape(shape),
+    }
+    out["available"] = np.isfinite(out["log_p"])
+    out["score"] = _fisher_log10_sf(out["log_p"])
+    if scalar:
+        out = {key: v[..., 0, :] if v.ndim == len(shape) else v[..., 0] for key, v in out.items()}
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class HarmonicLine:
+    """One searched line of a fault comb.
+
+    Attributes
+    ----------
+    order : int
+        Harmonic number h.
+    expected_hz : float
+        ``h × nominal fault frequency``.
+    found_hz : float or None
+        Refined peak frequency in the search window (None when unavailable).
+    ratio : float or None
+        Peak / local-median SES (Rayleigh median of noise ≈ 1).
+    log10_p : float or None
+        log10 of the chance that noise alone gives such a peak in the window.
+    """
+
+    order: int
+    expected_hz: float
+    found_hz: float | None
+    ratio: float | None
+    log10_p: float | None
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("order", "expected_hz", "found_hz", "ratio", "log10_p")}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FaultIdentification:
+    """Result of :func:`identify_fault`.
+
+    Attributes
+    ----------
+    fault_type : {"outer_race", "inner_race", "ball", "cage", "none"}
+    frequency_hz : float or None
+        Measured fault frequency (sub-bin, harmonics combined); None for "none".
+    expected_frequency_hz : float or None
+        Nominal frequency of the identified type; None for "none".
+    slip : float or None
+        ``1 − frequency_hz / expected_frequency_hz`` (positive = slower than nominal).
+    frequency_std_hz : float or None
+        Rough 1-σ of ``frequency_hz`` from the line SNRs (Rife & Boorstyn-type bound ×2).
+    scores : dict[str, float]
+        −log10 combined p per candidate type (higher = stronger evidence).
+    threshold_score : float
+        Score a type must exceed to be reported.
+    harmonics : dict[str, tuple[HarmonicLine, ...]]
+    explained_by_shaft : tuple[str, ...]
+        Types whose lines coincide with significant shaft-speed harmonics and were scored without
+        the coinciding lines (only when ``shaft_speed_hz`` is given).
+    shaft_score : float or None
+        −log10 p of the shaft-harmonic comb (lines not coinciding with any fault comb).
+    band_hz : tuple[float, float] or None
+    resolution_hz : float
+        Record resolution fs/N.
+    n_harmonics, slip_tolerance : as given.
+    """
+
+    fault_type: str
+    frequency_hz: float | None
+    expected_frequency_hz: float | None
+    slip: float | None
+    frequency_std_hz: float | None
+    scores: dict = field(default_factory=dict)
+    threshold_score: float
+    harmonics: dict = field(default_factory=dict)
+    explained_by_shaft: tuple = ()
+    shaft_score: float | None = None
+    band_hz: tuple | None = None
+    resolution_hz: float
+    n_harmonics: int
+    slip_tolerance: float
+
+    def to_dict(self) -> dict:
+        return {
+            "fault_type": self.fault_type,
+            "frequency_hz": self.frequency_hz,
+            "expected_frequency_hz": self.expected_frequency_hz,
+            "slip": self.slip,
+            "frequency_std_hz": self.frequency_std_hz,
+            "scores": dict(self.scores),
+            "threshold_score": self.threshold_score,
+            "harmonics": {k: [h.to_dict() for h in v] for k, v in self.harmonics.items()},
+            "explained_by_shaft": list(self.explained_by_shaft),
+            "shaft_score": self.shaft_score,
+            "band_hz": None if self.band_hz is None else list(self.band_hz),
+            "resolution_hz": self.resolution_hz,
+            "n_harmonics": self.n_harmonics,
+            "slip_tolerance": self.slip_tolerance,
+        }
+
+
+def _refine_peak(spec, k):
+    """Gaussian (log-parabolic) interpolation of a peak at index k; returns fractional index."""
+    if k <= 0 or k >= spec.size - 1:
+        return float(k)
+    a, b, c = np.log(np.maximum(spec[k - 1 : k + 2], 1e-300))
+    den = a - 2 * b + c
+    if den >= 0:
+        return float(k)
+    return float(k + 0.5 * (a - c) / den)
+
+
+def identify_fault(
+    x,
+    fs,
+    *,
+    fault_frequencies_hz,
+    n_harmonics: int = 3,
+    slip_tolerance: float = 0.02,
+    band_hz=None,
+    shaft_speed_hz: float | None = None,
+    threshold_score: float = 6.0,
+    zero_pad: int = 8,
+) -> FaultIdentification:
+    """Identify the fault type from the squared-envelope spectrum and measure its frequency.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Signal (band-passed, pre-whitened ...); its squared envelope is analysed.
+    fs : float > 0
+        Sampling rate, Hz.
+    fault_frequencies_hz : dict[str, float]
+        Nominal frequencies, keys among "outer_race", "inner_race", "ball" (2·BSF), "cage"
+        (``BearingGeometry.fault_frequencies_hz(shaft_speed_hz)``).
+    n_harmonics : int in [1, 20]
+        Lines ``h·f`` searched per type.
+    slip_tolerance : float in [0, 0.1]
+        Relative search half-width around each line (1–2 % covers cage slip).
+    band_hz : (float, float), optional
+        Band-pass ``x`` first (zero-phase).
+    shaft_speed_hz : float, optional
+        When given, shaft harmonics ``k·fr`` that coincide with no fault line are scored
+        (``shaft_score``). If that comb is significant, outer-race lines that coincide with a shaft
+        harmonic and are not at least twice as prominent as the strongest shaft line elsewhere
+        are dropped from the outer-race score. On the 6307 at 1500 rpm BPFO = 3.03·fr and
+        BPFI − 2·fr ≈ BPFO: without this check shaft modulation (unbalance, or an inner-race
+        fault's load-zone modulation) could be read as an outer-race fault — the one type the
+        toolkit goes on to size. Only the outer race is checked this way (BPFI ≈ 5·fr there, and
+        dropping those lines would turn genuine inner-race faults into "ball" via their sidebands).
+    threshold_score : float > 0
+        A type is reported only if its score (−log10 of the combined noise-only p) exceeds this.
+        The default 6 (p < 1e-6) keeps white noise at "none" even after the band selector has
+        searched ~200 bands × 4 types for the most prominent comb (≈ 1e3 tests at p ≈ 1e-3 each).
+    zero_pad : int in [1, 64]
+        Zero-padding factor for the frequency refinement (the grid becomes fs/(zero_pad·N)).
+
+    Returns
+    -------
+    FaultIdentification
+
+    Notes
+    -----
+    The SES uses a Hann window (leakage from strong low-frequency lines would otherwise bias the
+    refinement), scaled to line amplitude. Refinement: the peak of each significant harmonic
+    (line p < 1e-3) on the zero-padded grid, Gaussian interpolation, then the weighted
+    least-squares fit of ``f_h = h·f`` with weights ``ρ_h²·h²``-type (``w_h = ρ_h²``):
+    ``f = Σ w_h h f_h / Σ w_h h²``.
+    """
+    fs = check_fs(fs)
+    ff = check_fault_frequencies(fault_frequencies_hz, fs=fs)
+    n_h = _check_n_harmonics(n_harmonics)
+    tol = _check_tolerance(slip_tolerance)
+    if not (
+        isinstance(threshold_score, int | float) and math.isfinite(threshold_score) and threshold_score > 0
+    ):
+        raise ParameterError(
+            f"threshold_score={threshold_score!r} must be a positive number (6 is the default)"
+        )
+    if isinstance(zero_pad, bool) or not isinstance(zero_pad, int | np.integer) or not 1 <= zero_pad <= 64:
+        raise ParameterError(f"zero_pad={zero_pad!r} must be an int in [1, 64]")
+    if shaft_speed_hz is not None:
+        shaft_speed_hz = check_fs(shaft_speed_hz, name="shaft_speed_hz")
+    x = as_signal(x, min_samples=16)
+    if band_hz is not None:
+        x = bandpass(x, fs, band_hz=band_hz)
+    n = x.size
+    e2 = squared_envelope(x)
+    e2 -= e2.mean()
+    win = np.hanning(n + 2)[1:-1]
+    n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
+    ses = np.abs(sfft.rfft(e2 * win, n=n_fft)) * (2.0 / win.sum())
+    df = fs / n_fft
+    native_df = fs / n
+
+    def evidence(f0, exclude=()):
+        return harmonic_evidence(
+            ses, df, f0, n_harmonics=n_h, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=exclude
+        )
+
+    results = {k: evidence(f) for k, f in ff.items()}
+    scores = {k: float(r["score"]) for k, r in results.items()}
+    explained: list[str] = []
+    shaft_score = None
+    if shaft_speed_hz is not None:
+        fr = shaft_speed_hz
+        n_shaft = max(n_h, math.ceil(n_h * max(ff.values()) / fr))
+        top_hz = n_shaft * fr
+        # every fault line up to the top shaft harmonic (the cage only to n_h: its dense high
+        # harmonics would cover the whole axis)
+        comb_hz = [
+            h * f
+            for k, f in ff.items()
+            for h in range(1, (n_h if k == "cage" else math.ceil(top_hz / f)) + 1)
+        ]
+        shaft_lines = [(k + 1) * fr for k in range(n_shaft)]
+        near = [s for s in shaft_lines if any(abs(s - c) <= tol * c + native_df for c in comb_hz)]
+        shaft_res = harmonic_evidence(
+            ses, df, fr, n_harmonics=n_shaft, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=near
+        )
+        shaft_score = float(shaft_res["score"])
+        ratios = shaft_res["ratio"][shaft_res["available"]]
+        ref = float(ratios.max()) if ratios.size else 0.0
+        if shaft_score > threshold_score:
+            for k, f in ff.items():
+                if k != "outer_race":
+                    continue
+                r = results[k]
+                drop = [
+                    (h + 1) * f
+                    for h in range(n_h)
+                    if r["available"][h]
+                    and r["ratio"][h] <= _SHAFT_MARGIN * ref
+                    and any(abs(s - (h + 1) * f) <= tol * (h + 1) * f + native_df for s in shaft_lines)
+                ]
+                if drop:
+                    explained.append(k)
+                    results[k] = evidence(f, exclude=drop)
+                    scores[k] = float(results[k]["score"])
+    harmonics = {}
+    for k, r in results.items():
+        lines = []
+        for j in range(n_h):
+            ok = bool(r["available"][j])
+            found = df * _refine_peak(ses, int(r["peak_index"][j])) if ok else None
+            lines.append(
+                HarmonicLine(
+                    order=j + 1,
+                    expected_hz=(j + 1) * ff[k],
+                    found_hz=found,
+                    ratio=float(r["ratio"][j]) if ok else None,
+                    log10_p=float(r["log_p"][j] / math.log(10.0)) if ok else None,
+                )
+            )
+        harmonics[k] = tuple(lines)
+    best = max(scores, key=scores.get)
+    common = {
+        "scores": scores,
+        "threshold_score": float(threshold_score),
+        "harmonics": harmonics,
+        "explained_by_shaft": tuple(explained),
+        "shaft_score": shaft_score,
+        "band_hz": None if band_hz is None else tuple(float(b) for b in band_hz),
+        "resolution_hz": native_df,
+        "n_harmonics": n_h,
+        "slip_tolerance": tol,
+    }
+    if scores[best] <= threshold_score:
+        log.info(
+            "no fault comb significant (best %s score %.1f <= %.1f)", best, scores[best], threshold_score
+        )
+        return FaultIdentification(
+            fault_type="none",
+            frequency_hz=None,
+            expected_frequency_hz=None,
+            slip=None,
+            frequency_std_hz=None,
+            **common,
+        )
+    # weighted LS over individually significant harmonics: f_h = h f
+    num = den = 0.0
+    inv_var = 0.0
+    for line in harmonics[best]:
+        if line.found_hz is None or line.log10_p is None or line.log10_p > -3.0:
+            continue
+        w = line.ratio**2
+        num += w * line.order * line.found_hz
+        den += w * line.order**2
+        # Rife & Boorstyn: σ_f ≈ sqrt(6/((2π)² SNR N³)) fs · ... ; here ≈ native_df/(π·ratio) per line, ×2
+        sigma_h = 2.0 * native_df / (math.pi * max(line.ratio, 1.0)) / line.order
+        inv_var += 1.0 / sigma_h**2
+    if den == 0.0:  # significant only in combination: use the strongest line
+        line = max((h for h in harmonics[best] if h.found_hz is not None), key=lambda h: h.ratio)
+        freq, std = line.found_hz / line.order, native_df / line.order
+    else:
+        freq, std = num / den, math.sqrt(1.0 / inv_var)
+    expected = ff[best]
+    log.info("fault %s at %.3f Hz (nominal %.3f, score %.1f)", best, freq, expected, scores[best])
+    return FaultIdentification(
+        fault_type=best,
+        frequency_hz=float(freq),
+        expected_frequency_hz=expected,
+        slip=float(1.0 - freq / expected),
+        frequency_std_hz=float(std),
+        **common,
+    )

@@ -1,0 +1,110 @@
+"""Zero-phase band-pass filtering.
+
+Every filter on the path to A/B timing must be zero-phase: a causal filter's group delay varies
+across the band and would bias entry (A) and exit (B) differently (spec: "Zero phase for timing").
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+from scipy import signal as sps
+
+from diagnostics._checks import as_signal, check_fs
+from spall.errors import ParameterError
+
+__all__ = ["bandpass", "check_band"]
+
+log = logging.getLogger(__name__)
+
+
+def check_band(band_hz, fs: float, *, name: str = "band_hz") -> tuple[float, float]:
+    """Validate a pass band ``(lo, hi)`` in Hz against ``0 <= lo < hi <= fs/2``.
+
+    The edges are allowed because kurtogram bands touch them: ``lo = 0`` means low-pass,
+    ``hi = fs/2`` high-pass, both together no filtering.
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ParameterError
+        Not a pair of finite numbers, or outside ``0 < lo < hi < fs/2`` (the message gives
+        ``fs`` and ``fs/2``).
+    """
+    try:
+        lo, hi = (float(v) for v in band_hz)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={band_hz!r} must be a pair (lo, hi) of frequencies in Hz") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= 0.5 * fs):
+        raise ParameterError(
+            f"{name}=({lo:g}, {hi:g}) Hz must satisfy 0 <= lo < hi <= fs/2 "
+            f"(fs={fs:g} -> fs/2={0.5 * fs:g} Hz)"
+        )
+    return lo, hi
+
+
+def bandpass(x, fs, *, band_hz, order: int = 4) -> np.ndarray:
+    """Zero-phase Butterworth band-pass (forward-backward second-order sections).
+
+    The magnitude response is that of a Butterworth filter of ``order`` applied twice
+    (``|H|²``: −6 dB at the band edges) and the phase is exactly zero, so events keep their time.
+    Edges are handled by odd extension (``scipy.signal.sosfiltfilt`` default); the pad is
+    shortened automatically for short records.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Signal (any unit).
+    fs : float > 0
+        Sampling rate, Hz.
+    band_hz : (float, float)
+        Pass band ``(lo, hi)`` in Hz, ``0 <= lo < hi <= fs/2``; ``lo = 0`` gives a zero-phase
+        low-pass, ``hi = fs/2`` a high-pass, ``(0, fs/2)`` a copy of ``x`` (so a kurtogram band
+        can be passed as it is).
+    order : int in [1, 12]
+        Butterworth order of each pass (the band-pass has ``2·order`` poles).
+
+    Returns
+    -------
+    ndarray, shape (n,), float64
+        New array, same unit as ``x``.
+
+    Raises
+    ------
+    SignalError
+        Invalid signal (see :func:`diagnostics._checks.as_signal`).
+    ParameterError
+        Invalid ``fs``, ``band_hz`` or ``order``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> fs = 15360.0
+    >>> t = np.arange(8192) / fs
+    >>> x = np.sin(2 * np.pi * 3000 * t) + np.sin(2 * np.pi * 200 * t)
+    >>> y = bandpass(x, fs, band_hz=(2000.0, 4000.0))
+    >>> bool(abs(np.std(y[1000:-1000]) - np.sqrt(0.5)) < 0.01)
+    True
+    """
+    fs = check_fs(fs)
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= 12:
+        raise ParameterError(f"order={order!r} must be an int in [1, 12] (4 is typical)")
+    lo, hi = check_band(band_hz, fs)
+    x = as_signal(x)
+    if lo == 0.0 and hi == 0.5 * fs:
+        return np.array(x, dtype=np.float64)
+    if lo == 0.0:
+        sos = sps.butter(int(order), hi, btype="lowpass", fs=fs, output="sos")
+    elif hi == 0.5 * fs:
+        sos = sps.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
+    else:
+        sos = sps.butter(int(order), (lo, hi), btype="bandpass", fs=fs, output="sos")
+    # sosfiltfilt's default pad is 3*(2*n_sections+1) samples; it must be shorter than the record.
+    padlen = min(3 * (2 * sos.shape[0] + 1), x.size - 1)
+    log.debug("band-pass %.1f-%.1f Hz, order %d, zero phase", lo, hi, order)
+    return np.ascontiguousarray(sps.sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)
