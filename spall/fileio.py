@@ -61,6 +61,8 @@ def atomic_path(path, *, suffix: str | None = None):
         yield tmp_path
         with open(tmp_path, "rb+") as fh:
             os.fsync(fh.fileno())
+            # mkstemp creates 0600; give the file the mode a plain open() would (0666 & ~umask)
+            os.fchmod(fh.fileno(), 0o666 & ~_umask())
         os.replace(tmp_path, path)
     except OSError as exc:
         tmp_path.unlink(missing_ok=True)
@@ -70,6 +72,13 @@ def atomic_path(path, *, suffix: str | None = None):
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    # os.umask can only be read by setting it; restore it at once
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def write_text_atomic(path, text: str) -> Path:

@@ -1,0 +1,196 @@
+"""``spall simulate`` — write a simulated faulty-bearing record and its labels.
+
+A thin wrapper over :func:`simulator.simulate_record` and :func:`simulator.write_record`.
+Bad values (negative width, width not smaller than the ball, a rate that cannot be reached, unknown
+bearing, unwritable path) give one line on stderr and exit code 2; they are all checked before the
+simulation runs, and nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from spall.errors import ParameterError
+
+__all__ = ["add_parser", "run"]
+
+DESCRIPTION = """\
+Simulate one record of the faulty 6307 rig bearing (5-DOF model of Cui et al. 2016) through the
+rig's acquisition chain, and write it with a JSON sidecar of labels (entry/exit time of every ball
+passage, BPFO, cage speed, defect angle, T_AB, all model parameters).
+
+The model is integrated at OVERSAMPLE x FS (default 32 x 15,360 Hz = 491.52 kHz), then low-passed
+(zero-phase, delay-compensated FIR) and decimated to FS. Note: the paper's 15 kHz resonator lies
+above the 7,680 Hz Nyquist of the rig rate, so the record shows the band-limited outer-race
+acceleration, not the resonator ringing; use --resonance-hz 3500 to put the resonance in band.
+"""
+
+EXAMPLES = """\
+examples:
+  spall simulate --width-mm 2 --out rig_2mm.csv
+      the paper's rig: 2 mm spall, 1500 rpm, 15,360 Hz, 8192 samples, no noise
+  spall simulate --width-mm 3.5 --snr-db 0 --slip 0.01 --seed 7 --out noisy.npz
+      0 dB white noise and 1 % cage slip, reproducible from seed 7
+  spall simulate --width-mm 2 --resonance-hz 3500 --out inband.wav --plot
+      resonance inside the band (ringing bursts), float32 WAV and a PNG figure
+  spall simulate --width-mm 0.5 --fs 983040 --samples 30000 --oversample 1 --out raw.npz
+      the raw model output at 983 kHz (no anti-alias filter)
+
+output: FILE (.csv with header time_s,acceleration_m_s2 | .wav float32 | .npz) and FILE's stem
+.json; with --plot also the stem .png. Existing files are kept unless --force.
+exit codes: 0 written, 2 bad arguments (nothing written)
+"""
+
+
+def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        name,
+        help=help,
+        description=DESCRIPTION,
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--width-mm",
+        type=float,
+        required=True,
+        metavar="L",
+        help="defect width along the rolling direction, mm (0 = healthy; < ball diameter)",
+    )
+    p.add_argument("--rpm", type=float, default=1500.0, help="shaft speed, rpm (default 1500)")
+    p.add_argument("--fs", type=float, default=15360.0, metavar="HZ", help="output rate, Hz (default 15360)")
+    p.add_argument("--samples", type=int, default=8192, metavar="N", help="output length (default 8192)")
+    p.add_argument(
+        "--snr-db",
+        type=float,
+        default=None,
+        metavar="DB",
+        help="add white Gaussian noise at this SNR, 10·log10(mean(x²)/σ²) (default: no noise)",
+    )
+    p.add_argument(
+        "--slip",
+        type=float,
+        default=0.0,
+        help="cage slip, coefficient of variation of the ball-pass interval (0.01 = 1 %%)",
+    )
+    p.add_argument(
+        "--resonance-hz",
+        type=float,
+        default=15000.0,
+        metavar="HZ",
+        help="resonator frequency, Hz (default 15000, the paper's)",
+    )
+    p.add_argument("--load-n", type=float, default=1000.0, metavar="N", help="radial load, N (default 1000)")
+    p.add_argument("--depth-um", type=float, default=50.0, metavar="UM", help="defect depth, µm (default 50)")
+    p.add_argument(
+        "--bearing",
+        default="6307",
+        help="catalogue bearing (6307, 6205, mfpt) or a geometry .json file (default 6307)",
+    )
+    p.add_argument(
+        "--oversample",
+        type=int,
+        default=32,
+        metavar="K",
+        help="internal rate = K × --fs, must reach 100 kHz (default 32; 1 = raw model output)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed for slip and noise (default 0)")
+    p.add_argument("--out", required=True, metavar="FILE", help="output file: .csv, .wav or .npz")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--plot", action="store_true", help="also write <stem>.png: the record and one passage")
+    p.set_defaults(user_error_exit=2)
+    return p
+
+
+def _finite(name: str, value: float, *, positive: bool = False, non_negative: bool = False) -> float:
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} {value!r} must be a finite number")
+    if positive and value <= 0:
+        raise ParameterError(f"{name} {value:g} must be > 0")
+    if non_negative and value < 0:
+        raise ParameterError(f"{name} {value:g} must be >= 0")
+    return value
+
+
+def run(args) -> int:
+    from simulator.bearing import get_bearing
+    from simulator.io import check_record_path
+
+    # cheap checks first, with the flag names the user typed
+    geometry = get_bearing(args.bearing)
+    width_mm = _finite("--width-mm", args.width_mm, non_negative=True)
+    if width_mm >= geometry.ball_diameter_m * 1e3:
+        raise ParameterError(
+            f"--width-mm {width_mm:g} must be smaller than the ball diameter "
+            f"{geometry.ball_diameter_m * 1e3:g} mm of bearing {geometry.name}"
+        )
+    _finite("--rpm", args.rpm, positive=True)
+    _finite("--fs", args.fs, positive=True)
+    _finite("--depth-um", args.depth_um, non_negative=True)
+    _finite("--load-n", args.load_n, positive=True)
+    _finite("--resonance-hz", args.resonance_hz, positive=True)
+    if args.oversample < 1:
+        raise ParameterError(f"--oversample {args.oversample} must be an integer >= 1")
+    if args.fs * args.oversample < 100_000.0:
+        need = math.ceil(100_000.0 / args.fs)
+        raise ParameterError(
+            f"rate cannot be reached: --oversample {args.oversample} × --fs {args.fs:g} = "
+            f"{args.oversample * args.fs:g} Hz is below the model's minimum internal rate of 100 kHz; "
+            f"use --oversample {need} or more"
+        )
+    if args.fs * args.oversample > 20e6:
+        raise ParameterError(
+            f"rate cannot be reached: --oversample {args.oversample} × --fs {args.fs:g} = "
+            f"{args.oversample * args.fs:g} Hz is above the 20 MHz the simulator integrates in reasonable "
+            "time; lower --oversample (1 = raw model output at --fs)"
+        )
+    out = Path(args.out)
+    data_path, side_path, _ = check_record_path(out, force=args.force)
+    png = out.with_suffix(".png")
+    if args.plot:
+        from spall.fileio import check_writable
+
+        check_writable(png, force=args.force)
+
+    from simulator import simulate_record, write_record
+
+    rec = simulate_record(
+        width_mm / 1e3,
+        shaft_speed_hz=args.rpm / 60.0,
+        bearing=geometry,
+        fs_hz=args.fs,
+        n_samples=args.samples,
+        oversample=args.oversample,
+        snr_db=args.snr_db,
+        slip=args.slip,
+        resonance_hz=args.resonance_hz,
+        load_n=args.load_n,
+        depth_m=args.depth_um / 1e6,
+        seed=args.seed,
+    )
+    png_bytes = None
+    if args.plot:  # render before writing anything, so a plotting failure leaves no partial output
+        import io
+
+        from spall.plots.record import plot_record
+
+        buf = io.BytesIO()
+        plot_record(rec).savefig(buf, format="png", dpi=110)
+        png_bytes = buf.getvalue()
+    data_path, side_path = write_record(rec, out, force=args.force)
+    written = [str(data_path), str(side_path)]
+    if png_bytes is not None:
+        from spall.fileio import atomic_path
+
+        with atomic_path(png) as tmp:
+            tmp.write_bytes(png_bytes)
+        written.append(str(png))
+    noise = "no noise" if rec.snr_db is None else f"SNR {rec.snr_db:g} dB"
+    print(
+        f"wrote {', '.join(written)}: {rec.n_samples} samples at {rec.fs_hz:g} Hz ({rec.duration_s:.3f} s), "
+        f"L = {rec.width_m * 1e3:g} mm, T_AB = {rec.t_ab_s * 1e6:.2f} µs, BPFO = {rec.bpfo_hz:.3f} Hz, "
+        f"{rec.n_passages} passages, {noise}"
+    )
+    return 0
