@@ -1,0 +1,136 @@
+"""The diagnosis pipeline: it only sequences the stages and keeps every stage's output and settings.
+
+validation → cepstrum pre-whitening → band selection (kurtogram + fault harmonics) → envelope / fault
+identification → (outer race only) A/B events → width. Fault types other than an outer-race spall, or
+none, are reported without a width.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, dataclass, field
+
+from diagnostics.events import EventSettings, StepKernel, locate_events
+from diagnostics.faults import identify_fault
+from diagnostics.kurtogram import select_band
+from diagnostics.prewhiten import cepstrum_prewhiten
+from diagnostics.results import Diagnosis, Passage
+from diagnostics.validation import validate_record
+from diagnostics.width import estimate_width
+from spall.errors import SignalError
+
+__all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DiagnosisConfig:
+    """Settings of every stage (defaults: the values the benchmarks use)."""
+
+    n_harmonics: int = 3
+    slip_tolerance: float = 0.02
+    # "auto": identify on the cepstrum-pre-whitened record (removes shaft/line harmonics that mimic a
+    # fault comb on real rigs, e.g. the CWRU healthy file); when that finds nothing, on the raw record,
+    # accepted only if its line is within ``raw_match_tolerance`` of the expected frequency — on clean
+    # records whose events are the only discrete content (the simulator), pre-whitening removes the
+    # fault's own comb. True/False force one path.
+    prewhiten: bool | str = "auto"
+    raw_match_tolerance: float = 0.005
+    events: EventSettings = field(default_factory=EventSettings)
+    n_bootstrap: int = 2000
+    seed: int = 0
+    min_samples: float = 2.0
+    model_floor_samples: float = 0.1
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class DiagnosisPipeline:
+    """Sequence the stages on one record; :meth:`run` returns a :class:`Diagnosis`.
+
+    The constructor only stores the configuration (and a reusable timing kernel).
+    """
+
+    def __init__(self, config: DiagnosisConfig | None = None):
+        self.config = DiagnosisConfig() if config is None else config
+        e = self.config.events
+        self._kernel = StepKernel(pass_fraction=e.pass_fraction, stop_fraction=e.stop_fraction)
+
+    def run(self, x, fs_hz, *, shaft_speed_hz, bearing, file=None, warn: bool = True) -> Diagnosis:
+        c = self.config
+        stages: dict = {}
+        vr = validate_record(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing, warn=warn)
+        stages["validation"] = vr
+        fs = vr.fs_hz
+        ff = vr.fault_frequencies_hz
+        sig = vr.signal
+        def identify(y):
+            band = select_band(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
+                               slip_tolerance=c.slip_tolerance)
+            fid = identify_fault(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
+                                 slip_tolerance=c.slip_tolerance, band_hz=band.band_hz,
+                                 shaft_speed_hz=vr.shaft_speed_hz)
+            return band, fid
+
+        pw = cepstrum_prewhiten(sig) if c.prewhiten in (True, "auto") else sig
+        stages["prewhitened"] = pw
+        band, fid = identify(pw)
+        if c.prewhiten == "auto" and fid.fault_type == "none":
+            band_r, fid_r = identify(sig)
+            if (fid_r.fault_type != "none" and fid_r.frequency_hz is not None
+                    and abs(fid_r.frequency_hz / fid_r.expected_frequency_hz - 1) <= c.raw_match_tolerance):
+                band, fid = band_r, fid_r
+                stages["prewhitened"] = sig
+        stages["band"] = band
+        stages["fault"] = fid
+        notes = list(vr.notes)
+        warnings = list(vr.warnings)
+        common = dict(
+            file=None if file is None else str(file), fs_hz=fs, n_samples=int(sig.size),
+            shaft_speed_hz=vr.shaft_speed_hz, bearing=vr.bearing.to_dict(), fault_type=fid.fault_type,
+            fault_frequency_hz=fid.frequency_hz, expected_frequency_hz=fid.expected_frequency_hz,
+            band_hz=tuple(band.band_hz), settings=c.to_dict(),
+        )
+        empty = dict(n_passages=0, t_ab_s=None, t_ab_ci_s=None, width_mm=None, width_ci_mm=None,
+                     resolvable=False, min_resolvable_width_mm=None)
+        if fid.fault_type != "outer_race":
+            verdict = ("no bearing fault found" if fid.fault_type == "none"
+                       else f"{fid.fault_type.replace('_', ' ')} fault: no outer-race width")
+            return Diagnosis(**common, **empty, verdict=verdict, notes=tuple(notes),
+                             warnings=tuple(warnings), stages=stages)
+        try:
+            ev = locate_events(sig, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events,
+                               kernel=self._kernel)
+        except SignalError as exc:
+            notes.append(f"entry/exit events could not be fitted: {exc}")
+            return Diagnosis(**common, **empty, verdict="outer-race fault; entry/exit not resolved",
+                             notes=tuple(notes), warnings=tuple(warnings), stages=stages)
+        stages["events"] = ev
+        notes += list(ev.notes)
+        w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
+                           n_bootstrap=c.n_bootstrap, seed=c.seed, min_samples=c.min_samples,
+                           model_floor_samples=c.model_floor_samples)
+        stages["width"] = w
+        if ev.secondary_events:
+            warnings.append("more than one step group per passage: two defects? no width reported")
+        passages = tuple(
+            Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),
+                    jump_exit=float(jb), inlier=bool(k))
+            for a, b, t, ja, jb, k in zip(ev.t_entry_s, ev.t_exit_s, ev.t_ab_s, ev.jump_a, ev.jump_b,
+                                          w.inliers, strict=True)
+        )
+        return Diagnosis(
+            **common, n_passages=w.n_used, t_ab_s=w.t_ab_s, t_ab_ci_s=w.t_ab_ci_s,
+            width_mm=None if w.width_m is None else w.width_m * 1e3,
+            width_ci_mm=None if w.width_ci_m is None else (w.width_ci_m[0] * 1e3, w.width_ci_m[1] * 1e3),
+            resolvable=w.resolvable, min_resolvable_width_mm=w.min_resolvable_width_m * 1e3,
+            passages=passages, verdict=w.verdict, notes=tuple(notes), warnings=tuple(warnings),
+            stages=stages,
+        )
+
+
+def diagnose(x, fs_hz, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None) -> Diagnosis:
+    """Diagnose one record: fault type, fault frequency and (outer race) the spall width."""
+    return DiagnosisPipeline(config).run(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing)

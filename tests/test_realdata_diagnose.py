@@ -1,0 +1,47 @@
+"""Diagnosis of the real recordings (CWRU, MFPT) read from SPALL_DATA_DIR."""
+
+from __future__ import annotations
+
+import pytest
+
+from diagnostics.io import load_recording
+from diagnostics.pipeline import DiagnosisPipeline
+
+pytestmark = pytest.mark.realdata
+PIPE = DiagnosisPipeline()
+
+
+def _cwru(real_data_dir, name, rpm=1797):
+    rec = load_recording(real_data_dir / "cwru" / "npz" / name, column="DE", shaft_speed_hz=rpm / 60,
+                         bearing="6205")
+    return PIPE.run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz, bearing=rec.bearing, warn=False)
+
+
+def _mfpt(real_data_dir, name):
+    rec = load_recording(real_data_dir / "mfpt" / name, bearing="mfpt")
+    return PIPE.run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz, bearing=rec.bearing, warn=False)
+
+
+@pytest.mark.parametrize("name", ["1797_OR@6_7_DE12.npz", "1797_OR@6_21_DE12.npz"])
+def test_cwru_outer_race_bpfo_and_below_resolution_at_12k(real_data_dir, name):
+    d = _cwru(real_data_dir, name)
+    assert d.fault_type == "outer_race"
+    assert d.fault_frequency_hz == pytest.approx(3.5848 * 1797 / 60, rel=0.01)
+    # 1.2-3.6 samples at 12 kHz: the honest answer is "below resolution", never a width
+    assert d.width_mm is None and not d.resolvable
+
+
+def test_cwru_healthy_is_not_outer_race(real_data_dir):
+    assert _cwru(real_data_dir, "1797_Normal.npz").fault_type != "outer_race"
+
+
+@pytest.mark.parametrize("load", [1, 4, 7])
+def test_mfpt_outer_race_at_81_hz(real_data_dir, load):
+    d = _mfpt(real_data_dir, f"OuterRaceFault_vload_{load}.mat")
+    assert d.fault_type == "outer_race"
+    assert d.fault_frequency_hz == pytest.approx(81.1, rel=0.02)
+
+
+def test_mfpt_inner_race_is_not_outer_race(real_data_dir):
+    d = _mfpt(real_data_dir, "InnerRaceFault_vload_1.mat")
+    assert d.fault_type != "outer_race" and d.width_mm is None
