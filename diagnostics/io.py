@@ -300,7 +300,10 @@ def _check_positive(name, value):
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a positive number") from None
     if not (math.isfinite(v) and v > 0):
-        raise ParameterError(f"{name}={value!r} must be a positive finite number")
+        fix = {"fs_hz": "the sampling rate (--fs HZ)",
+               "shaft_speed_hz": "the running shaft's speed (--rpm RPM or --shaft-hz HZ); a stopped or "
+                                 "reversed shaft gives no fault frequency"}.get(name, "a positive value")
+        raise ParameterError(f"{name}={value!r} must be a positive finite number: give {fix}")
     return v
 
 
@@ -821,6 +824,12 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         elif len(candidates) == 2 and candidates[0] == 0 and time_idx is None:
             sig_idx, tentative = candidates[1], True
         elif not candidates:
+            text_cols = [i for i in range(n_fields) if i not in numeric_cols]
+            if text_cols:  # say which column is text rather than that none is numeric
+                i = text_cols[0]
+                raise InputFileError(f"text in numeric column {labels[i]!r}: "
+                                     f"{first_row[i].strip()[:40] or '(empty field)'!r}; the only numeric "
+                                     "column is the time/index column", path=path, line=data_head[0][0])
             raise InputFileError("no numeric signal column besides the time/index columns", path=path)
         else:
             raise InputFileError(f"several signal columns {[labels[i] for i in candidates]}; pick one "

@@ -226,7 +226,11 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
 
 def _kurt(env):
     c = env - env.mean(axis=-1, keepdims=True)
-    p = c.real**2 + c.imag**2
+    # kurtosis is scale-free: normalise each band so the 4th powers neither overflow nor underflow
+    # (real divisions of parts no larger than the divisor: no overflow even for subnormal bands)
+    s = np.abs(c).max(axis=-1, keepdims=True)
+    s = np.where(s > 0, s, 1.0)
+    p = (c.real / s) ** 2 + (c.imag / s) ** 2
     m2 = p.mean(axis=-1)
     m4 = (p**2).mean(axis=-1)
     return np.where(m2 > 0, m4 / np.where(m2 > 0, m2, 1.0) ** 2 - 2.0, 0.0)

@@ -57,7 +57,10 @@ def cepstrum_prewhiten(x, *, rel_floor: float = 1e-12) -> np.ndarray:
         raise ParameterError(f"rel_floor={rel_floor!r} must be in [0, 1) (1e-12 is the default)")
     x = as_signal(x, min_samples=4)
     n = x.size
-    spec = sfft.rfft(x)
+    peak = float(np.max(np.abs(x)))
+    # the result does not depend on the gain: normalise so subnormal or huge samples cannot
+    # overflow the complex division below
+    spec = sfft.rfft(x / peak if peak > 0 else x)
     spec[0] = 0.0
     mag = np.abs(spec)
     keep = mag > rel_floor * mag.max() if mag.max() > 0 else np.zeros(mag.shape, dtype=bool)

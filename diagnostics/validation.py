@@ -6,7 +6,8 @@ and returns a :class:`ValidationResult` whose ``notes`` and ``warnings`` the pip
 the report; :func:`validate_recording` does the same for a :class:`diagnostics.io.Recording`.
 
 Fatal (raise)
-    non-finite samples, a single sample, a constant record (:class:`~spall.errors.SignalError`);
+    non-finite samples, a single sample, a constant record, samples beyond what float64 analysis
+    supports (``|x| > 1e50``, :data:`MAX_ABS_VALUE`) (:class:`~spall.errors.SignalError`);
     fewer than 3 periods of the fault frequency (``SignalError``); missing, zero or negative shaft
     speed, a fault frequency above Nyquist, a rate that cannot hold the fault band, an unknown or
     impossible bearing (:class:`~spall.errors.ParameterError`).
@@ -57,8 +58,9 @@ __all__ = [
     "validate_recording",
 ]
 
-#: Largest |sample| accepted: squares summed over 2**27 samples stay finite in float64.
-MAX_ABS_VALUE = 1e100
+#: Largest |sample| accepted. The stages form 4th powers and products of energies (kurtosis, step
+#: fits); at 1e50 those stay finite in float64, and no vibration record in any unit comes near it.
+MAX_ABS_VALUE = 1e50
 #: Readable names of the fault lines of ``BearingGeometry.fault_frequencies_hz``.
 FAULT_LABELS = {"outer_race": "BPFO", "inner_race": "BPFI", "ball": "2·BSF", "cage": "FTF"}
 
@@ -476,7 +478,7 @@ def validate_record(
     Raises
     ------
     SignalError
-        Non-finite, single sample, constant, shorter than ``n_periods`` fault periods.
+        Non-finite, single sample, constant, above MAX_ABS_VALUE, shorter than ``n_periods`` fault periods.
     ParameterError
         Bad rate, missing/zero/negative speed, unknown or impossible bearing, fault line above
         Nyquist, a rate that cannot resolve the fault band.

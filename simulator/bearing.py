@@ -104,7 +104,22 @@ class BearingGeometry:
         pitch_diameter_mm: float,
         contact_angle_deg: float = 0.0,
     ) -> BearingGeometry:
-        """Build from catalogue units (mm, degrees)."""
+        """Build from catalogue units (mm, degrees).
+
+        Values in the wrong unit are caught with the fix: a pitch diameter below 1 mm (no such
+        bearing exists — metres given as millimetres?) and a contact angle outside [0, 90) degrees.
+        """
+        for field, value in (("ball_diameter_mm", ball_diameter_mm), ("pitch_diameter_mm", pitch_diameter_mm),
+                             ("contact_angle_deg", contact_angle_deg)):
+            if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+                raise ParameterError(f"{field}={value!r} must be a number")
+        if 0 < pitch_diameter_mm < 1.0:
+            raise ParameterError(
+                f"pitch_diameter_mm={pitch_diameter_mm:g}, ball_diameter_mm={ball_diameter_mm:g}: values "
+                "this small look like metres, not millimetres — multiply by 1000 or use the *_m keys"
+            )
+        if not (math.isfinite(contact_angle_deg) and 0.0 <= contact_angle_deg < 90.0):
+            raise ParameterError(f"contact_angle_deg={contact_angle_deg!r} must be in [0, 90) degrees")
         return cls(
             name=name,
             n_balls=int(n_balls),

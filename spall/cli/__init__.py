@@ -6,8 +6,9 @@ their sub-command runs, so ``spall --help`` stays fast and a broken optional ext
 break the other commands.
 
 Exit codes (all commands): 0 the run completed (fault found or not); 1 a user error (bad file,
-impossible input) — one line on stderr, a traceback only with ``--debug``; 2 a usage error
-(bad flags; ``spall simulate`` also uses 2 for bad parameter values, as its contract says).
+impossible input, unwritable output, out of memory) — one line on stderr, a traceback only with
+``--debug``; 2 a usage error (bad flags; ``spall simulate`` also uses 2 for bad parameter values, as
+its contract says); 130 interrupted (Ctrl-C; nothing half-written is left behind).
 """
 
 from __future__ import annotations
@@ -15,10 +16,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
+import warnings
 
 from spall import __version__
-from spall.errors import SpallError
+from spall.errors import SpallError, SpallWarning
 
 __all__ = ["main"]
 
@@ -80,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         format="spall: %(message)s",
         stream=sys.stderr,
     )
-    logging.captureWarnings(True)
+    shown = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         return int(args._run(args) or 0)
     except SpallError as exc:
@@ -91,6 +95,32 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"spall {args.command}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        if args.debug:
+            raise
+        print(f"spall {args.command}: error: out of memory; use shorter records or fewer workers",
+              file=sys.stderr)
+        return getattr(args, "user_error_exit", 1)
+    except BrokenPipeError:  # `spall diagnose ... --json | head`: the reader left; stop quietly
+        _silence_stdout()
+        return 1
+    finally:
+        warnings.showwarning = shown
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    # one line per warning on stderr ("spall: warning: ..."), not Python's file:line + source line
+    name = "warning" if issubclass(category, SpallWarning) else f"warning ({category.__name__})"
+    logging.getLogger("spall").warning("%s: %s", name, message)
+
+
+def _silence_stdout() -> None:
+    # Python flushes stdout at exit; point it at /dev/null so that flush cannot fail again
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor (tests)
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover
