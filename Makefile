@@ -14,7 +14,9 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/spall simulate --width-mm 2 --snr-db 10 --slip 0.01 --seed 0 --out reports/demo/rig_2mm.csv --plot --force
-	@echo "demo output in reports/demo/"
+	$(BIN)/spall diagnose reports/demo/rig_2mm.csv
+	$(BIN)/spall report --quick --out reports/latest
+	@echo "demo record in reports/demo/; comparison report in reports/latest/report.html"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
