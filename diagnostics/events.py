@@ -1,725 +1,651 @@
-"""Ball entry (A) and exit (B) events of an outer-race spall, timed by fitting a band-limited step model.
+"""Ball entry (A) and exit (B) events of an outer-race spall, with sub-sample timing.
 
-Physics (Cui et al., JSV 364 (2016) 67–76, §3 and Fig. 5; Sawalhi & Randall, MSSP 22 (2008) 1924–1951):
-when a ball enters the spall it unloads and the outer-race acceleration steps **down** (A); when it
-strikes the far edge it re-loads and the acceleration steps **up** (B), 2.5–3 times larger. Between them
-the shaft–contact mode (1.2–1.9 kHz) and the pedestal mode (~160 Hz) ring. At a rig rate the steps are
-band-limited: an edge of one or two samples with Gibbs ripple. Cui's point C (the first maximum after A)
-is *not* an event and is never used; no threshold is used either.
+Physics (Cui et al., JSV 364 (2016) 67–76, §3 and Figs. 4–6; Sawalhi & Randall, MSSP 22 (2008)
+1924–1951): when a ball rolls into the spall it unloads and the outer-race acceleration steps **down**
+(A); when it rolls out it re-loads and the acceleration steps **up** (B), 2.5–3 times larger. Each step
+excites the shaft–contact mode (1.2–1.9 kHz at the paper's rig), the pedestal mode (~160 Hz) and, on a
+real machine, structural resonances. Cui's point C (the first maximum after A) is not an event and is
+never used; no threshold decides a time.
 
 Method
 ------
-1. **Timing signal.** The record is low-passed (zero phase, FFT domain) by a raised-cosine kernel
-   ``h`` that is known exactly in continuous time. Whatever the record's own anti-alias filter is, as
-   long as it is flat below the kernel's stop edge the record is now ``h * s`` with ``s`` the
-   piecewise-smooth physical signal, so the shape of a band-limited step at any fractional onset time
-   is known. An in-band structural resonance (a narrow, lightly damped peak, e.g. 3.5 kHz) is first
-   inverted with its two-pole prediction-error filter, which is causal with unit lead coefficient and
-   so adds no delay (the resonator's own input is recovered).
-2. **Passages.** A smoothed event-energy signal is folded at the measured fault period, each passage's
-   event cluster is located locally (tolerating slip jitter of a few per cent of the period), and the
-   period is refined by a robust regression of the cluster times on the passage index.
-3. **Template.** Passages are aligned by sub-sample cross-correlation of their derivatives and averaged.
-   Slip moves each passage as a whole but leaves its A→B interval exact, so the average keeps sharp
-   A and B edges while noise drops by √N.
-4. **Fit.** On the template, A and B are found by a step-evidence scan (a generalised likelihood ratio of
-   "background + step at t0" against "background") and then fitted jointly by variable projection:
-   ``x(n) = background(n) + Σ_e Σ_k c_ek G_k(n − t_e)``, where ``G_k`` is the kernel response to
-   ``u(τ)·τ^k`` (jump, kink) or to ``u(τ)·cos/sin(ωτ)`` (the mode excited at the event), and the
-   background holds a low polynomial and the same mode (a mode set ringing by A is part of B's
-   background — the trap at L ≈ 1 mm where B lies on the downswing after A). The onsets are continuous
-   parameters; amplitudes are linear and projected out.
-5. **Per passage.** Each passage's A and B follow from one Gauss–Newton step of the same fit from the
-   template solution (the linear influence of its samples), which gives per-passage entry/exit times,
-   T_AB values, step amplitudes and residuals for outlier rejection and the bootstrap in
-   :mod:`diagnostics.width`.
+1. **Timing signal.** A step is the only part of the record whose spectrum reaches the top of the band
+   with a ``1/f`` slope; the ringing it excites is narrow-band and lower. The record is therefore
+   filtered, zero-phase in the FFT domain, by ``H(f) = HP(f)·LP(f)``: a raised-cosine high-pass that
+   removes the modes (default 0.24–0.29·fs, 3.7–4.5 kHz at 15,360 Hz) and a raised-cosine low-pass
+   (0.40–0.50·fs) that stands for the acquisition's anti-alias filter (any converter flat to 0.40·fs gives
+   the same result). A step of height J at time t0 then becomes the pulse ``J·p(t − t0)`` with ``p``
+   known exactly (:class:`StepPulse`): symmetric about t0, so the fit is free of filter delay.
+2. **In-band resonance.** A lightly damped resonance inside the timing band (a real housing, or the
+   simulator's ``--resonance-hz 3500``) turns each step into a ringing burst. It is detected as a narrow
+   spectral peak and inverted by the two-pole prediction-error filter of the record (Burg/Yule–Walker
+   AR(2) fitted to the band around the peak), the blind inverse filtering of Endo & Randall (MSSP 21
+   (2007) 906–919) reduced to the one mode that matters. The inverse is causal with unit lead
+   coefficient: it delays A and B alike, so T_AB is unaffected.
+3. **Passages.** The timing signal's energy is folded at the measured fault period; each passage's
+   exit pulse is located near its predicted time (tolerating slip), and passages are aligned to
+   sub-sample precision by cross-correlating their envelope, then their waveform, with the running
+   average. Slip moves a passage as a whole and leaves its A→B interval exact, so the average keeps
+   sharp pulses while noise drops by √N.
+4. **Template fit.** On the averaged passage, B is the strongest pulse; A is the strongest pulse of the
+   opposite sign where the broadband activity of the passage begins (a variance change point, which keeps
+   A from being taken on noise far before the passage). Both onsets are then fitted jointly by variable
+   projection: ``y(n) = a·p(n − tA) + b·p(n − tB)``, amplitudes linear, onsets continuous.
+5. **Per passage.** Each passage's A and B follow from the linear influence of its samples on the
+   template fit (one Gauss–Newton step from the template solution, i.e. the delta method). Their mean is
+   the template value; their scatter gives the bootstrap interval in :mod:`diagnostics.width`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import logging
 import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy import fft as sfft
-from scipy import optimize
+from scipy import optimize, signal
 
+from diagnostics._checks import as_signal, check_fs
 from spall.errors import ParameterError, SignalError
 
 __all__ = [
     "EventAnalysis",
     "EventSettings",
-    "StepKernel",
-    "TemplateFit",
+    "StepPulse",
     "find_passages",
     "invert_resonance",
     "locate_events",
+    "step_pulse",
+    "timing_filter_response",
     "timing_signal",
 ]
 
 logger = logging.getLogger(__name__)
 
 
-# ---------------------------------------------------------------------------------------------------
-# settings
 @dataclass(frozen=True, kw_only=True)
 class EventSettings:
-    """Settings of the A/B event fit.
+    """Settings of the A/B event stage (fractions are of the sampling rate fs).
 
     Parameters
     ----------
-    pass_fraction, stop_fraction : float in (0, 0.5)
-        Raised-cosine timing kernel: flat below ``pass_fraction·fs``, zero above ``stop_fraction·fs``.
-        The record's own anti-alias filter must be flat below ``stop_fraction·fs`` (0.40·fs: 6.1 kHz at
-        15,360 Hz).
-    window_pre_samples, window_post_samples : int
-        Fit window before and after each onset. Onsets closer than their sum are fitted in one window.
-    background_degree : int >= 0
-        Polynomial degree of the local background.
-    post_order : int >= 0
-        Polynomial order of the change at an onset (0: jump only, 1: jump and kink).
-    oscillation : bool
-        Model the dominant mode (frequency fitted on the template) in the background and as a mode
-        excited at each onset.
-    max_t_ab_fraction : float
-        Largest A→B interval searched, as a fraction of the fault period.
+    highpass_fractions : (float, float)
+        Raised-cosine high-pass of the timing filter: zero below ``lo·fs``, one above ``hi·fs``.
+        It must lie above the step-excited modes (shaft–contact ≈ 1.2–1.9 kHz and its harmonic).
+    lowpass_fractions : (float, float)
+        Raised-cosine low-pass: one below ``lo·fs``, zero above ``hi·fs``. The record's own anti-alias
+        filter must be flat below ``lo·fs``.
+    max_angle_fraction : float in (0, 1)
+        Longest A→B interval searched, as a fraction of the fault period (a spall cannot span more than
+        the ball spacing; 0.5 covers the 6307 up to its ball diameter).
+    fit_margin_samples : float
+        Fit window beyond A and B.
+    refine_highpass_fractions : (float, float) or None
+        High-pass of a second, refining pass (further above the modes, so less of the ringing A
+        excites leaks under B — the trap at L ≈ 1 mm); used when the first pass finds T_AB of at least
+        ``refine_min_samples`` (shorter intervals keep the wider first band, whose shorter pulse
+        separates close events better). None: one pass.
     slip_tolerance : float
-        Passage-to-passage jitter tolerated, as a fraction of the fault period.
-    resonance : {"auto", "off"}
-        Invert a narrow in-band structural resonance before timing ("auto": when one is detected).
-    polarity : {"auto", "+1", "-1"}
-        Sign convention: "+1" expects A down and B up (Cui et al. 2016); "auto" takes the sign of the
-        larger step (B) from the template.
+        Largest passage-to-passage timing jitter, as a fraction of the period.
+    outlier_k : float
+        Passages whose T_AB lies further than ``k`` scaled MADs from the median are dropped.
+    n_bootstrap : int
+        Bootstrap resamples of the passages (each re-fitted).
+    seed : int
+        Seed of the bootstrap.
+    invert_resonance : {"auto", "never", "always"}
+        Whether to invert an in-band resonance before timing.
+    resonance_q_min : float
+        Quality factor above which a spectral peak in the timing band counts as a resonance.
     """
 
-    pass_fraction: float = 0.30
-    stop_fraction: float = 0.40
-    window_pre_samples: int = 4
-    window_post_samples: int = 3
-    background_degree: int = 2
-    post_order: int = 2
-    oscillation: bool = False
-    max_t_ab_fraction: float = 0.40
+    highpass_fractions: tuple[float, float] = (0.24, 0.29)
+    lowpass_fractions: tuple[float, float] = (0.38, 0.45)
+    max_angle_fraction: float = 0.5
+    fit_margin_samples: float = 12.0
+    refine_highpass_fractions: tuple[float, float] | None = (0.29, 0.33)
+    refine_min_samples: float = 5.0
     slip_tolerance: float = 0.03
-    resonance: str = "auto"
-    polarity: str = "+1"
+    invert_resonance: str = "auto"
+    outlier_k: float = 3.5
+    n_bootstrap: int = 200
+    seed: int = 0
+    resonance_q_min: float = 3.0
 
     def __post_init__(self):
-        if not 0.0 < self.pass_fraction < self.stop_fraction <= 0.5:
+        (h0, h1), (l0, l1) = self.highpass_fractions, self.lowpass_fractions
+        if not 0 < h0 < h1 < l0 < l1 <= 0.5:
             raise ParameterError(
-                f"pass_fraction={self.pass_fraction} and stop_fraction={self.stop_fraction} must satisfy "
-                "0 < pass < stop <= 0.5 (fractions of fs)"
+                f"timing band must satisfy 0 < highpass lo < hi < lowpass lo < hi <= 0.5 (fractions of fs); "
+                f"got highpass={self.highpass_fractions}, lowpass={self.lowpass_fractions}"
             )
-        for name in ("window_pre_samples", "window_post_samples"):
-            if int(getattr(self, name)) < 3:
-                raise ParameterError(f"{name}={getattr(self, name)} must be >= 3 samples")
-        if self.resonance not in ("auto", "off"):
-            raise ParameterError(f"resonance={self.resonance!r} must be 'auto' or 'off'")
-        if self.polarity not in ("auto", "+1", "-1"):
-            raise ParameterError(f"polarity={self.polarity!r} must be 'auto', '+1' or '-1'")
-        if not 0.0 < self.max_t_ab_fraction < 0.5:
-            raise ParameterError(f"max_t_ab_fraction={self.max_t_ab_fraction} must be in (0, 0.5)")
-        if not 0.0 <= self.slip_tolerance < 0.2:
-            raise ParameterError(f"slip_tolerance={self.slip_tolerance} must be in [0, 0.2)")
+        if not 0 < self.max_angle_fraction < 1:
+            raise ParameterError(f"max_angle_fraction={self.max_angle_fraction!r} must be in (0, 1)")
+        if self.invert_resonance not in ("auto", "never", "always"):
+            raise ParameterError(
+                f"invert_resonance={self.invert_resonance!r}; choose one of 'always', 'auto', 'never'"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 # ---------------------------------------------------------------------------------------------------
-# the timing kernel and the band-limited step basis
-class StepKernel:
-    """Raised-cosine low-pass kernel and its responses to one-sided functions (all in samples).
+# the timing filter and the pulse a step becomes
+def _raised_cosine(nu, lo, hi):
+    """0 below ``lo``, 1 above ``hi``, a raised cosine between (``nu`` in cycles/sample)."""
+    r = np.clip((np.asarray(nu, float) - lo) / (hi - lo), 0.0, 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * r)
 
-    ``h(t)`` has the spectrum 1 below ``pass_fraction`` (cycles/sample), a raised-cosine roll-off and 0
-    above ``stop_fraction``; in time (Proakis, *Digital Communications*, Eq. 9.2-27)::
 
-        h(t) = 2fc·sinc(2fc·t)·cos(2πβfc·t) / (1 − (4βfc·t)²),   fc = (f1+f2)/2,  β = (f2−f1)/(2fc)
+def timing_filter_response(nu, settings: EventSettings):
+    """Real, zero-phase response ``H(ν) = HP(ν)·LP(ν)`` of the timing filter (ν in cycles/sample)."""
+    h0, h1 = settings.highpass_fractions
+    l0, l1 = settings.lowpass_fractions
+    nu = np.abs(np.asarray(nu, float))
+    return _raised_cosine(nu, h0, h1) * (1.0 - _raised_cosine(nu, l0, l1))
 
-    ``G_k(d) = ∫₀^∞ h(d−σ)·σ^k dσ`` is the sampled response to a jump (k=0) or a kink (k=1) at onset
-    ``d = 0``; ``G_ω(d) = ∫₀^∞ h(d−σ)·e^{iωσ} dσ`` the response to a mode excited at the onset.
+
+def timing_signal(x, fs, *, settings: EventSettings | None = None):
+    """Zero-phase timing filter of a record (FFT domain, zero-padded against wrap-around).
+
+    Parameters
+    ----------
+    x : (n,) array
+    fs : float
+        Sampling rate, Hz (the filter is defined in fractions of it).
+    settings : EventSettings, optional
+    """
+    settings = EventSettings() if settings is None else settings
+    x = as_signal(x)
+    check_fs(fs)
+    pad = 128
+    n_fft = sfft.next_fast_len(x.size + 2 * pad, real=True)
+    y = np.zeros(n_fft)
+    y[pad:pad + x.size] = x - x.mean()
+    spec = sfft.rfft(y)
+    spec *= timing_filter_response(sfft.rfftfreq(n_fft), settings)
+    return sfft.irfft(spec, n_fft)[pad:pad + x.size]
+
+
+@dataclass(frozen=True, eq=False)
+class StepPulse:
+    """The timing filter's response to a unit step, tabulated on a fine grid (samples).
+
+    ``p(τ) = (1/π)·∫ H(ν)·sin(2πντ)/ν dν`` and ``p'(τ) = 2·∫ H(ν)·cos(2πντ) dν`` (τ in samples).
+    ``p`` is odd about the step time (the response to ``u(τ) − ½``; the high-pass removes the ½), a
+    short pulse whose zero crossing sits exactly at the step: no filter delay enters the timing.
     """
 
-    def __init__(
-        self,
-        *,
-        pass_fraction: float,
-        stop_fraction: float,
-        support: int = 40,
-        oversample: int = 256,
-    ):
-        self.pass_fraction = float(pass_fraction)
-        self.stop_fraction = float(stop_fraction)
-        self.support = int(support)
-        self._step = 1.0 / oversample
-        self.grid = np.arange(-support * oversample, support * oversample + 1) * self._step
-        self.h = self.impulse(self.grid)
-        # truncate to the support: renormalise so the step response ends exactly at 1
-        self.h /= np.sum(self.h) * self._step
-        self._g = [self._cumint(self.h)]
-        self._g.append(self._cumint(self._g[0]))
-        self._g.append(self._cumint(self._g[1]))
-        self._osc_cache: dict[float, np.ndarray] = {}
+    tau: np.ndarray
+    value: np.ndarray
+    slope: np.ndarray
+    step: float
 
-    def _cumint(self, y):
-        out = np.empty_like(y)
-        out[0] = 0.0
-        np.cumsum(0.5 * (y[1:] + y[:-1]) * self._step, out=out[1:])
-        return out
+    def __call__(self, t):
+        """``p(t)`` by linear interpolation (zero outside the table)."""
+        return self._interp(self.value, t)
 
-    def impulse(self, t):
-        """Continuous kernel ``h(t)`` (t in samples, unit area)."""
-        f1, f2 = self.pass_fraction, self.stop_fraction
-        fc = 0.5 * (f1 + f2)
-        beta = (f2 - f1) / (2 * fc)
-        t = np.asarray(t, dtype=float)
-        den = 1.0 - (4.0 * beta * fc * t) ** 2
-        sing = np.abs(den) < 1e-9
-        safe = np.where(sing, 1.0, den)
-        h = 2 * fc * np.sinc(2 * fc * t) * np.cos(2 * np.pi * beta * fc * t) / safe
-        return np.where(sing, 2 * fc * np.sinc(2 * fc * t) * np.pi / 4, h)
+    def derivative(self, t, order: int = 1):
+        """``d^k p/dt^k`` (per sample^k) for ``order`` k in 1..3."""
+        return self._interp(self._derivatives[order - 1], t)
 
-    def response(self, f):
-        """Frequency response at ``f`` in cycles/sample (real, zero phase)."""
-        f = np.abs(np.asarray(f, dtype=float))
-        f1, f2 = self.pass_fraction, self.stop_fraction
-        r = 0.5 * (1.0 + np.cos(np.pi * (f - f1) / (f2 - f1)))
-        return np.where(f <= f1, 1.0, np.where(f >= f2, 0.0, r))
+    @functools.cached_property
+    def _derivatives(self):
+        d2 = np.gradient(self.slope, self.step)
+        return (self.slope, d2, np.gradient(d2, self.step))
 
-    def poly(self, d, k):
-        """``G_k(d)`` for k = 0, 1, 2 (jump, kink, curvature ×2)."""
-        d = np.asarray(d, dtype=float)
-        g = self._g[k]
-        s = float(self.support)
-        out = np.interp(d, self.grid, g, left=0.0)
-        hi = d > s
-        if np.any(hi):
-            e = d[hi] - s
-            if k == 0:
-                out[hi] = 1.0
-            elif k == 1:
-                out[hi] = self._g[1][-1] + e
-            else:
-                out[hi] = self._g[2][-1] + self._g[1][-1] * e + 0.5 * e * e
-        if k == 2:
-            out = 2.0 * out
-        return out
-
-    def osc(self, d, omega):
-        """``G_ω(d)`` (complex): real part = response to u·cos(ωτ), imaginary = to u·sin(ωτ).
-
-        ``omega`` may be complex, ``ωr + iσ``: a mode decaying as ``e^{−στ}`` (rad/sample).
-        """
-        omega = complex(omega)
-        key = (round(omega.real, 9), round(omega.imag, 9))
-        c = self._osc_cache.get(key)
-        if c is None:
-            c = self._cumint(self.h * np.exp(-1j * omega * self.grid))
-            if len(self._osc_cache) > 64:
-                self._osc_cache.clear()
-            self._osc_cache[key] = c
-        d = np.asarray(d, dtype=float)
-        dd = np.clip(d, self.grid[0], self.grid[-1])
-        cr = np.interp(dd, self.grid, c.real) + 1j * np.interp(dd, self.grid, c.imag)
-        cr = np.where(d < self.grid[0], 0.0, cr)
-        return np.exp(1j * omega * np.maximum(d, self.grid[0])) * cr
+    def _interp(self, table, t):
+        t = np.asarray(t, float)
+        idx = (t - self.tau[0]) / self.step
+        i0 = np.floor(idx)
+        inside = (i0 >= 0) & (i0 < self.tau.size - 1)
+        i0 = np.where(inside, i0, 0).astype(int)
+        fr = idx - i0
+        out = table[i0] * (1.0 - fr) + table[i0 + 1] * fr
+        return np.where(inside, out, 0.0)
 
 
-def timing_signal(x, fs, *, kernel: StepKernel):
-    """Apply the timing kernel to ``x`` (zero phase, FFT domain, mean removed, reflective padding).
+@functools.lru_cache(maxsize=16)
+def _pulse_cached(hp, lp, half_samples, per_sample):
+    settings = EventSettings(highpass_fractions=hp, lowpass_fractions=lp)
+    nu = np.linspace(hp[0], lp[1], 1500)
+    w = timing_filter_response(nu, settings) * np.gradient(nu)
+    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+    arg = 2.0 * np.pi * np.outer(tau, nu)
+    value = (np.sin(arg) @ (w / nu)) / np.pi
+    slope = 2.0 * (np.cos(arg) @ w)
+    for a in (tau, value, slope):
+        a.setflags(write=False)
+    return StepPulse(tau, value, slope, 1.0 / per_sample)
 
-    The output samples are exactly ``(h * s)(n/fs)`` for a record band-limited below the kernel's stop
-    edge, which is what the step basis of :class:`StepKernel` assumes.
-    """
-    x = np.asarray(x, dtype=float)
-    pad = min(x.size - 1, 256)
-    xp = np.concatenate([x[pad:0:-1], x, x[-2 : -pad - 2 : -1]]) if pad > 0 else x
-    xp = xp - np.mean(x)
-    n = sfft.next_fast_len(xp.size, real=True)
-    spec = sfft.rfft(xp, n)
-    spec *= kernel.response(np.arange(spec.size) / n)
-    y = sfft.irfft(spec, n)[: xp.size]
-    return y[pad : pad + x.size]
+
+def step_pulse(settings: EventSettings | None = None, *, half_samples: int = 40, per_sample: int = 64):
+    """The :class:`StepPulse` of a unit step through the timing filter of ``settings``."""
+    s = EventSettings() if settings is None else settings
+    return _pulse_cached(tuple(s.highpass_fractions), tuple(s.lowpass_fractions), half_samples, per_sample)
+
+
+@functools.lru_cache(maxsize=16)
+def _lowpass_step_cached(lp, half_samples, per_sample):
+    nu = np.linspace(1e-4, lp[1], 1500)
+    w = (1.0 - _raised_cosine(nu, *lp)) * np.gradient(nu)
+    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+    value = 0.5 + (np.sin(2.0 * np.pi * np.outer(tau, nu)) @ (w / nu)) / np.pi
+    slope = 2.0 * (np.cos(2.0 * np.pi * np.outer(tau, nu)) @ w)
+    for a in (tau, value, slope):
+        a.setflags(write=False)
+    return StepPulse(tau, value, slope, 1.0 / per_sample)
+
+
+def _lowpass_step(settings, *, half_samples=40, per_sample=64):
+    """Unit step through the low-pass part of the timing filter only (for coarse onsets)."""
+    return _lowpass_step_cached(tuple(settings.lowpass_fractions), half_samples, per_sample)
 
 
 # ---------------------------------------------------------------------------------------------------
-# modes and the in-band resonance
-@dataclass(frozen=True, kw_only=True)
-class Mode:
-    """A damped mode ``A·e^{(iω − σ)n}`` found by linear prediction (Prony), per sample."""
+# in-band resonance
+def _resonance_peak(x, settings: EventSettings, *, period_samples: float):
+    """(centre ν, Q, peak-to-median ratio) of a resonance candidate inside the timing band, or None.
 
-    omega_rad_per_sample: float
-    decay_per_sample: float
-    amplitude: float
-
-    @property
-    def complex_omega(self) -> complex:
-        return complex(self.omega_rad_per_sample, self.decay_per_sample)
-
-    def frequency_hz(self, fs: float) -> float:
-        return self.omega_rad_per_sample * fs / (2 * math.pi)
-
-    def damping_ratio(self) -> float:
-        w = math.hypot(self.omega_rad_per_sample, self.decay_per_sample)
-        return self.decay_per_sample / w if w > 0 else 1.0
-
-
-def damped_modes(seg, *, order=6) -> list[Mode]:
-    """Damped modes of a free-decay segment by least-squares linear prediction (Prony's method).
-
-    Returns the oscillatory modes (0 < ω < π, decaying) strongest first.
+    The spectrum is smoothed over about one fault period (Welch segments no longer than the period), so
+    the fault's harmonic comb does not pose as a sharp peak; a candidate must stand well above the
+    band's median level. Whether it really is a resonance is decided by the pulse fit (see
+    :func:`locate_events`).
     """
-    x = np.asarray(seg, dtype=float)
-    x = x - x.mean()
-    n = x.size
-    if n < 2 * order + 4:
-        return []
-    a_mat = np.column_stack([x[order - k - 1 : n - k - 1] for k in range(order)])
-    coef, *_ = np.linalg.lstsq(a_mat, x[order:], rcond=None)
-    z = np.roots(np.r_[1.0, -coef])
-    z = z[(np.imag(z) > 1e-6) & (np.abs(z) < 1.0) & (np.abs(z) > 0.5)]
-    if z.size == 0:
-        return []
-    powers = z[None, :] ** np.arange(n)[:, None]
-    v = np.column_stack([powers.real, powers.imag])
-    c, *_ = np.linalg.lstsq(v, x, rcond=None)
-    amp = np.hypot(c[: z.size], c[z.size :])
-    order_ = np.argsort(-amp)
-    return [
-        Mode(
-            omega_rad_per_sample=float(np.angle(z[i])),
-            decay_per_sample=float(-np.log(abs(z[i]))),
-            amplitude=float(amp[i]),
-        )
-        for i in order_
-    ]
-
-
-@dataclass(frozen=True, kw_only=True)
-class ResonanceInverse:
-    """A narrow in-band structural resonance and its two-pole inverse (prediction-error) filter."""
-
-    frequency_hz: float
-    damping_ratio: float
-    amplitude_ratio: float
-    coefficients: tuple[float, float, float]
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-def detect_resonance(
-    modes,
-    fs,
-    *,
-    dominant: Mode | None = None,
-    min_ratio=0.6,
-    max_damping=0.12,
-    band_fraction=(0.12, 0.42),
-) -> ResonanceInverse | None:
-    """Pick a structural resonance among the free-decay modes after the exit step.
-
-    The outer-race acceleration itself rings at the shaft–contact mode (1.2–1.9 kHz) and, weakly, at
-    its second harmonic (the Hertz contact is non-linear). A structural resonator between the race and
-    the sensor shows up as a further lightly damped mode in the band, *as strong as* the shaft mode
-    (a harmonic is 3–5× weaker). Returns its inverse filter, or None.
-    """
-    if not modes:
+    nperseg = int(2 ** np.clip(np.floor(np.log2(period_samples)), 6, 9))
+    f, pxx = signal.welch(x, fs=1.0, nperseg=min(nperseg, x.size))
+    h0, _ = settings.highpass_fractions
+    l0, _ = settings.lowpass_fractions
+    band = (f >= 0.8 * h0) & (f <= l0)
+    if band.sum() < 4:
         return None
-    dom = modes[0] if dominant is None else dominant
-    lo, hi = band_fraction[0] * 2 * math.pi, band_fraction[1] * 2 * math.pi
-    for m in modes:
-        if m is dom or not lo <= m.omega_rad_per_sample <= hi:
-            continue
-        if (
-            m.omega_rad_per_sample < 1.25 * dom.omega_rad_per_sample
-            and dom.omega_rad_per_sample >= lo
-        ):
-            continue
-        if m.amplitude >= min_ratio * dom.amplitude and m.damping_ratio() <= max_damping:
-            r = math.exp(-m.decay_per_sample)
-            coef = (1.0, -2.0 * r * math.cos(m.omega_rad_per_sample), r * r)
-            return ResonanceInverse(
-                frequency_hz=m.frequency_hz(fs),
-                damping_ratio=m.damping_ratio(),
-                amplitude_ratio=m.amplitude / dom.amplitude,
-                coefficients=coef,
-            )
-    return None
+    k = int(np.flatnonzero(band)[np.argmax(pxx[band])])
+    peak = pxx[k]
+    if peak < 5.0 * np.median(pxx[band]):
+        return None
+    lo, hi = k, k
+    while lo > 0 and pxx[lo] > peak / 2:
+        lo -= 1
+    while hi < pxx.size - 1 and pxx[hi] > peak / 2:
+        hi += 1
+    # interpolate the half-power crossings for a width finer than a bin
+    def cross(i, j):
+        return f[i] + (f[j] - f[i]) * (pxx[i] - peak / 2) / (pxx[i] - pxx[j]) if pxx[i] != pxx[j] else f[i]
+    width = max(cross(hi, hi - 1) - cross(lo, lo + 1), 0.25 * (f[1] - f[0]))
+    centre = f[k]
+    if 0 < k < pxx.size - 1:
+        y0, y1, y2 = np.log(pxx[k - 1:k + 2])
+        den = y0 - 2 * y1 + y2
+        if den < 0:
+            centre = f[k] + 0.5 * (y0 - y2) / den * (f[1] - f[0])
+    q = float(centre / width)
+    ratio = float(peak / np.median(pxx[band]))
+    return (float(centre), q, ratio) if q >= settings.resonance_q_min else None
 
 
-def invert_resonance(x, resonance: ResonanceInverse):
-    """Cancel the resonance's pole pair: ``y[n] = (x[n] + c1·x[n−1] + c2·x[n−2]) / (1 + c1 + c2)``.
+def invert_resonance(x, nu0: float, q: float):
+    """Remove one resonance (centre ``nu0`` cycles/sample, quality ``q``) by its two-pole inverse.
 
-    A resonator driven by the outer-race motion turns each step into the onset of a ringing burst, so
-    A is found late and B on a later cycle (spec: model.md, "What we learned"). The FIR is causal with
-    lead coefficient 1, so the resonator's input is recovered without delay (up to the resonator's own
-    first-order zero, far above the band, which shifts A and B alike); unit DC gain keeps the units.
+    The resonance is modelled as the pole pair ``r·e^{±2πiν0}`` with ``r = exp(−πν0/q)``; the
+    prediction-error filter ``1 − 2r·cos(2πν0)·z⁻¹ + r²·z⁻²`` cancels it (causal, unit lead tap: it
+    delays every event alike by about one sample).
     """
-    x = np.asarray(x, dtype=float)
-    c = resonance.coefficients
-    y = np.empty_like(x)
-    y[0] = x[0]
-    y[1] = x[1] + c[1] * x[0]
-    y[2:] = x[2:] + c[1] * x[1:-1] + c[2] * x[:-2]
-    return y / (c[0] + c[1] + c[2])
+    x = as_signal(x)
+    r = math.exp(-math.pi * nu0 / max(q, 1.0))
+    taps = np.array([1.0, -2.0 * r * math.cos(2.0 * math.pi * nu0), r * r])
+    return signal.lfilter(taps, [1.0], x - x.mean())
 
 
 # ---------------------------------------------------------------------------------------------------
 # passages
-def _smooth(y, n):
-    n = max(int(n), 1)
-    if n == 1:
-        return y
-    w = np.hanning(n + 2)[1:-1]
-    return np.convolve(y, w / w.sum(), mode="same")
+def _envelope(y):
+    return np.abs(signal.hilbert(y))
 
 
-def _parabolic(y, k):
-    if 0 < k < y.size - 1:
-        a, b, c = y[k - 1], y[k], y[k + 1]
-        den = a - 2 * b + c
-        if den < 0:
-            return k + 0.5 * (a - c) / den
-    return float(k)
+def _windows(y, starts, length, pad=16):
+    """Rows ``y[s : s + length]`` for fractional starts ``s`` (band-limited FFT shift, batched)."""
+    starts = np.asarray(starts, float)
+    i = np.floor(starts).astype(int)
+    frac = starts - i
+    span = length + 2 * pad
+    padded = np.pad(y, (span, span))
+    idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
+    seg = padded[np.clip(idx, 0, padded.size - 1)]
+    n_fft = sfft.next_fast_len(2 * span, real=True)
+    spec = sfft.rfft(seg, n_fft, axis=1)
+    spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
+    return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
 
 
-def _robust_line(k, t):
-    """Least-squares line t = t0 + T·k after dropping > 4·MAD residual outliers (twice)."""
-    keep = np.ones(k.size, bool)
-    for _ in range(2):
-        coef = np.polyfit(k[keep], t[keep], 1)
-        res = t - np.polyval(coef, k)
-        mad = np.median(np.abs(res[keep] - np.median(res[keep]))) * 1.4826
-        new = np.abs(res) <= max(4 * mad, 1e-9 * abs(coef[0]) + 1e-12)
-        if new.sum() < 3 or np.array_equal(new, keep):
-            break
-        keep = new
-    coef = np.polyfit(k[keep], t[keep], 1)
-    return coef[0], coef[1], keep
+def _xcorr_lags(windows, ref, max_lag):
+    """Sub-sample lag of each row of ``windows`` maximising its cross-correlation with ``ref``."""
+    w = windows - windows.mean(axis=1, keepdims=True)
+    r = ref - ref.mean()
+    size = w.shape[1]
+    n_fft = sfft.next_fast_len(2 * size, real=True)
+    c = sfft.irfft(sfft.rfft(w, n_fft, axis=1) * np.conj(sfft.rfft(r, n_fft))[None, :], n_fft, axis=1)
+    # lags -max_lag..max_lag: negative lags wrap to the end
+    c = np.concatenate([c[:, n_fft - max_lag:], c[:, :max_lag + 1]], axis=1)
+    j = np.argmax(c, axis=1)
+    rows = np.arange(c.shape[0])
+    inner = (j > 0) & (j < c.shape[1] - 1)
+    jj = np.clip(j, 1, c.shape[1] - 2)
+    y0, y1, y2 = c[rows, jj - 1], c[rows, jj], c[rows, jj + 1]
+    den = y0 - 2 * y1 + y2
+    frac = np.where(inner & (den < 0), 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+    return j - max_lag + frac
 
 
-def find_passages(marker, fs, *, period_s, slip_tolerance=0.03, margin_samples=0):
-    """Locate one event cluster per fault period in an event-energy signal.
+def find_passages(y, *, period_samples: float, slip_tolerance: float = 0.03):
+    """Predicted exit-pulse positions (samples) of every complete passage of the fault period.
 
-    Parameters
-    ----------
-    marker : ndarray
-        Non-negative event energy (e.g. the smoothed squared derivative of the timing signal).
-    fs : float
-        Sampling rate, Hz.
-    period_s : float
-        Fault period from the fault-frequency estimate, s.
-    slip_tolerance : float
-        Passage-to-passage jitter tolerated, fraction of the period.
-    margin_samples : int
-        Clusters closer than this to either end of the record are dropped.
+    The smoothed energy of the timing signal ``y`` is folded at the period; the densest phase marks the
+    exit pulses, and each passage's pulse is then looked for within the slip tolerance around its
+    prediction.
 
     Returns
     -------
-    times : ndarray
-        Sub-sample cluster positions, samples.
-    index : ndarray of int
-        Passage number of each cluster (consecutive fault periods).
-    period_samples : float
-        Period refined by robust regression of ``times`` on ``index``.
+    (k,) float array of sample positions, increasing.
     """
-    marker = np.asarray(marker, dtype=float)
-    n = marker.size
-    period = float(period_s) * fs
-    if not np.isfinite(period) or period < 4:
-        raise ParameterError(f"fault period {period_s!r} s is below 4 samples at fs={fs:g} Hz")
-    n_per = int(n // period)
-    if n_per < 3:
-        raise SignalError(
-            f"record of {n} samples holds {n / period:.1f} fault periods at {1 / period_s:.4g} Hz; "
-            "at least 3 are needed"
-        )
-    # fold: the phase where the energy summed over all periods is largest
-    phases = np.arange(int(period))
-    k_all = np.arange(n_per)
-    idx = np.rint(phases[:, None] + k_all[None, :] * period).astype(int)
-    idx = np.clip(idx, 0, n - 1)
-    fold = _smooth(marker[idx].sum(axis=1), 3)
-    phase = float(np.argmax(fold))
-    centers = phase + np.arange(-1, n_per + 1) * period
-    times, index = [], []
-    floor = float(np.median(marker))
-    for half in (0.2 * period, 0.1 * period, slip_tolerance * period + 3.0):
-        times, index = [], []
-        for j, c in enumerate(centers):
-            lo, hi = math.floor(c - half), math.ceil(c + half) + 1
-            if lo < margin_samples or hi > n - margin_samples:
-                continue
-            seg = marker[lo:hi]
-            k = int(np.argmax(seg))
-            if seg[k] <= floor or k in (0, seg.size - 1):  # no event inside this window
-                continue
-            times.append(lo + _parabolic(seg, k))
-            index.append(j)
-        times, index = np.asarray(times), np.asarray(index)
-        if times.size < 3:
-            raise SignalError(
-                f"only {times.size} complete fault periods fit in the record ({n} samples, period "
-                f"{period:.1f} samples); at least 3 are needed"
-            )
-        period, t0, _ = _robust_line(index.astype(float), times)
-        centers = t0 + np.arange(index.min() - 1, index.max() + 2) * period
-    return times, index - index.min(), float(period)
+    p = float(period_samples)
+    energy = np.convolve(y * y, np.ones(3) / 3, mode="same")
+    n_bins = max(round(p), 8)
+    phase = np.floor(np.mod(np.arange(y.size), p) / p * n_bins).astype(int) % n_bins
+    folded = np.bincount(phase, weights=energy, minlength=n_bins)
+    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(5) / 5, mode="valid")
+    phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
+    reach = slip_tolerance * p + 3.0
+    out = []
+    k = 0
+    while phi + k * p < y.size:
+        c = phi + k * p
+        lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
+        if hi - lo > 2:
+            out.append(lo + int(np.argmax(energy[lo:hi])))
+        k += 1
+    return np.asarray(out, dtype=float)
 
 
-def _extract(y, starts, length):
-    """Segments ``y[s + m]``, m = 0..length-1, at fractional starts (FFT fractional delay)."""
-    starts = np.asarray(starts, dtype=float)
-    pad = 16
-    base = np.floor(starts).astype(int)
-    frac = starts - base
-    lp = sfft.next_fast_len(length + 2 * pad, real=True)
-    idx = base[:, None] - pad + np.arange(lp)[None, :]
-    idx = np.clip(idx, 0, y.size - 1)
-    seg = y[idx]
-    spec = sfft.rfft(seg, axis=1)
-    f = np.arange(spec.shape[1]) / lp
-    spec *= np.exp(2j * np.pi * f[None, :] * frac[:, None])
-    if lp % 2 == 0:  # the Nyquist bin cannot carry a fractional delay; the kernel has none there
-        spec[:, -1] = 0.0
-    out = sfft.irfft(spec, lp, axis=1)
-    return out[:, pad : pad + length]
+def _align(y, anchors, pre, length, max_lag, n_iter=5):
+    """Refine anchors by cross-correlation with the running average of ``y``.
 
-
-# ---------------------------------------------------------------------------------------------------
-# the local model
-@dataclass(frozen=True, kw_only=True)
-class TemplateFit:
-    """The joint A/B fit on the passage template (times in template samples)."""
-
-    t_a: float
-    t_b: float
-    omega_between: complex
-    omega_after: complex
-    jump_a: float
-    jump_b: float
-    residual_rms: float
-    signal_rms: float
-    r_squared: float
-    evidence_a: float
-    evidence_b: float
-    windows: tuple[tuple[int, int], ...]
-    polarity: int
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["windows"] = [list(w) for w in self.windows]
-        for key in ("omega_between", "omega_after"):
-            d[key] = [self.__getattribute__(key).real, self.__getattribute__(key).imag]
-        return d
-
-
-class _Model:
-    """Variable-projection model of the template around A and B.
-
-    Window before A: a low polynomial. A: jump, kink and the mode excited at entry (``w1``, decaying).
-    B: jump, the mode after exit (``w2``) and a change of the entry mode (``w1``). A window that starts
-    after A has the entry mode in its background. Everything passes through the kernel.
+    ``y`` is the record band-passed around its event energy (the ringing the steps excite carries most
+    of it, so this works at low SNR). The first passes correlate envelopes (no cycle ambiguity of the
+    ringing), then the waveform (wide enough to undo a one-cycle slip, then within ±3 samples). A
+    residual misalignment moves A and B of a passage together: it blurs the template but does not bias
+    T_AB.
     """
-
-    split = 40  # A→B longer than this (samples): two windows
-
-    def __init__(
-        self, kernel: StepKernel, settings: EventSettings, length: int, w1: complex, w2: complex
-    ):
-        self.k, self.s, self.length = kernel, settings, length
-        self.w1, self.w2 = complex(w1), complex(w2)
-        self.distinct = abs(self.w2.real - self.w1.real) > 0.08 * abs(self.w2.real)
-        if not settings.oscillation:
-            self.split = settings.window_pre_samples + settings.window_post_samples
-
-    def windows(self, ta, tb):
-        pre, post, mid = self.s.window_pre_samples, self.s.window_post_samples, self.split // 2
-        spans = (
-            [(ta - pre, tb + post)]
-            if tb - ta <= self.split
-            else [(ta - pre, ta + mid), (tb - mid, tb + post)]
-        )
-        return [(max(math.floor(a), 0), min(math.ceil(b) + 1, self.length)) for a, b in spans]
-
-    def design(self, lo, hi, ta, tb):
-        n = np.arange(lo, hi, dtype=float)
-        mid, half = 0.5 * (lo + hi - 1), max(0.5 * (hi - 1 - lo), 1.0)
-        u = (n - mid) / half
-        deg = self.s.background_degree
-        cols = list(np.polynomial.legendre.legvander(u, deg).T)
-        jump = [None, None]
-        if lo > ta + 3 and self.s.oscillation:  # the entry mode rings through this window
-            e = np.exp(1j * self.w1 * (n - lo))
-            cols += [e.real, e.imag]
-        if lo - 3 <= ta <= hi + 2:
-            d = n - ta
-            jump[0] = [len(cols)]
-            cols.append(self.k.poly(d, 0))
-            for order in range(1, self.s.post_order + 1):
-                cols.append(self.k.poly(d, order))
-            if self.s.oscillation:
-                g = self.k.osc(d, self.w1)
-                jump[0].append(len(cols))
-                cols += [g.real, g.imag]
-        if lo - 3 <= tb <= hi + 2:
-            d = n - tb
-            jump[1] = [len(cols)]
-            cols.append(self.k.poly(d, 0))
-            for order in range(1, self.s.post_order + 1):
-                cols.append(self.k.poly(d, order))
-            if self.s.oscillation:
-                g = self.k.osc(d, self.w2)
-                jump[1].append(len(cols))
-                cols += [g.real, g.imag]
-                if self.distinct:
-                    g = self.k.osc(d, self.w1)
-                    jump[1].append(len(cols))
-                    cols += [g.real, g.imag]
-        return np.column_stack(cols), jump
-
-    def residual(self, ta, tb, ys, wins=None):
-        wins = self.windows(ta, tb) if wins is None else wins
-        ys = np.atleast_2d(ys)
-        out = []
-        for lo, hi in wins:
-            phi, _ = self.design(lo, hi, ta, tb)
-            seg = ys[:, lo:hi].T
-            coef, *_ = np.linalg.lstsq(phi, seg, rcond=None)
-            out.append((seg - phi @ coef).T)
-        return np.concatenate(out, axis=1), wins
-
-    def rss(self, ta, tb, y):
-        r, _ = self.residual(ta, tb, y)
-        return float(np.sum(r * r))
-
-    def jumps(self, ta, tb, ys, wins):
-        """Step amplitudes at A and B for every row of ``ys`` (sum of the terms' values at 0+)."""
-        ys = np.atleast_2d(ys)
-        out = [np.zeros(ys.shape[0]), np.zeros(ys.shape[0])]
-        done = [False, False]
-        for lo, hi in wins:
-            phi, jc = self.design(lo, hi, ta, tb)
-            coef, *_ = np.linalg.lstsq(phi, ys[:, lo:hi].T, rcond=None)
-            for e in (0, 1):
-                if jc[e] is not None and not done[e]:
-                    out[e] = sum(coef[c] for c in jc[e])
-                    done[e] = True
-        return out[0], out[1]
+    anchors = np.asarray(anchors, float)
+    for it in range(n_iter):
+        windows = _windows(y, anchors - pre, length)
+        ref = windows.mean(axis=0)
+        if it < 2:
+            env = np.abs(signal.hilbert(windows, axis=1))
+            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else 3)
+        else:
+            # wide enough to undo a slip of one ringing cycle left by the envelope passes
+            lags = _xcorr_lags(windows, ref, max(max_lag, 10) if it < n_iter - 1 else 3)
+        anchors = anchors + lags
+    return anchors
 
 
-def _one_window(t0, settings, length):
-    lo = max(math.floor(t0 - settings.window_pre_samples), 0)
-    hi = min(math.ceil(t0 + settings.window_post_samples) + 1, length)
-    return lo, hi
-
-
-def _one_design(lo, hi, kernel, settings, t0, other):
-    """One onset's window: polynomial background, jump and Taylor terms at ``t0``; the other onset's
-    jump when it falls inside (or just outside) the window."""
-    n = np.arange(lo, hi, dtype=float)
-    mid, half = 0.5 * (lo + hi - 1), max(0.5 * (hi - 1 - lo), 1.0)
-    cols = list(np.polynomial.legendre.legvander((n - mid) / half, settings.background_degree).T)
-    j = len(cols)
-    d = n - t0
-    cols += [kernel.poly(d, k) for k in range(settings.post_order + 1)]
-    if other is not None and lo - 3 <= other <= hi + 2:
-        cols.append(kernel.poly(n - other, 0))
-    return np.column_stack(cols), j
-
-
-def _one_fit(ys, kernel, settings, t0, other):
-    """Jump amplitude at ``t0`` and residuals of its window for every row of ``ys``."""
-    lo, hi = _one_window(t0, settings, ys.shape[1])
-    phi, j = _one_design(lo, hi, kernel, settings, t0, other)
-    seg = ys[:, lo:hi].T
-    coef, *_ = np.linalg.lstsq(phi, seg, rcond=None)
-    return coef[j], (seg - phi @ coef).T
-
-
-def _one_rss(y, kernel, settings, t0, other):
-    _, r = _one_fit(y[None, :], kernel, settings, t0, other)
-    return float(np.sum(r * r))
-
-
-def _highband_envelope(y, kernel, *, lo_fraction=0.25):
-    """Envelope of ``y`` in the kernel's top band (raised-cosine high-pass from ``lo_fraction``).
-
-    Smooth signal parts (the 1.2–1.9 kHz mode, the pedestal mode) have almost no energy there; a jump
-    or kink at t0 gives a band-passed response whose envelope is symmetric about t0.
-    """
+def _change_point(y):
+    """Index where the variance of ``y`` changes most (maximum-likelihood two-segment split)."""
     n = y.size
-    nfft = sfft.next_fast_len(2 * n)
-    spec = sfft.fft(y - y.mean(), nfft)
-    f = sfft.fftfreq(nfft)
-    w = np.clip((np.abs(f) - 0.8 * lo_fraction) / (0.4 * lo_fraction), 0, 1)
-    gain = kernel.response(f) * np.sin(0.5 * np.pi * w) ** 2
-    analytic = sfft.ifft(spec * gain * (2.0 * (f > 0) + 1.0 * (f == 0)))[:n]
-    return np.abs(analytic)
-
-
-def _scan(y, kernel, settings):
-    """Step-evidence scan over onsets on a quarter-sample grid.
-
-    At each candidate onset t0 the window ``[t0 − pre, t0 + post]`` is fitted by "polynomial background
-    + band-limited jump and Taylor terms at t0" and by the background alone; the RSS reduction is a
-    generalised likelihood ratio, the jump coefficient gives the step's sign.
-    """
-    pre, post = settings.window_pre_samples, settings.window_post_samples
-    width = pre + post + 1
-    view = np.lib.stride_tricks.sliding_window_view(y, width)
-    n_pos = view.shape[0]
-    fracs = (0.0, 0.25, 0.5, 0.75)
-    red = np.empty(len(fracs) * n_pos)
-    amp = np.empty_like(red)
-    pos = np.empty_like(red)
-    for j, frac in enumerate(fracs):
-        te = pre + frac
-        phi, jc = _one_design(0, width, kernel, settings, te, None)
-        qf, _ = np.linalg.qr(phi)
-        qb, _ = np.linalg.qr(phi[:, :jc])
-        red[j :: len(fracs)] = np.sum((view @ qf) ** 2, axis=1) - np.sum((view @ qb) ** 2, axis=1)
-        amp[j :: len(fracs)] = view @ np.linalg.pinv(phi)[jc]
-        pos[j :: len(fracs)] = np.arange(n_pos) + te
-    return pos, red, amp
+    if n < 6:
+        return n // 2
+    c1 = np.cumsum(y * y)
+    total = c1[-1]
+    k = np.arange(2, n - 2)
+    v1 = c1[k - 1] / k
+    v2 = (total - c1[k - 1]) / (n - k)
+    eps = 1e-12 * (total / n + 1e-300)
+    cost = k * np.log(v1 + eps) + (n - k) * np.log(v2 + eps)
+    # only a rise in activity marks an entry
+    cost = np.where(v2 > v1, cost, np.inf)
+    if not np.isfinite(cost).any():
+        return n // 2
+    return int(k[np.argmin(cost)])
 
 
 # ---------------------------------------------------------------------------------------------------
-# results of this stage
+# the fit
+def _pair_design(pulse, n, t_a, t_b):
+    """Columns ``p(n − tA), p(n − tB)``: the two steps of one passage."""
+    return np.column_stack([pulse(n - t_a), pulse(n - t_b)])
+
+
+def _pair_rss(y, n, pulse, t_a, t_b):
+    m = _pair_design(pulse, n, t_a, t_b)
+    coef, *_ = np.linalg.lstsq(m, y, rcond=None)
+    r = y - m @ coef
+    return float(r @ r), coef
+
+
+def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
+    """Best single pulse position on ``grid`` (largest explained energy), optionally of one sign."""
+    best = (0.0, None, 0.0)
+    for t in grid:
+        m = np.abs(n - t) < half
+        v = pulse(n[m] - t)
+        vv = v @ v
+        if vv <= 0:
+            continue
+        a = (y[m] @ v) / vv
+        if sign is not None and np.sign(a) != sign:
+            continue
+        gain = a * (y[m] @ v)
+        if gain > best[0]:
+            best = (gain, float(t), float(a))
+    return best
+
+
+def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8):
+    """Coarse onset of a band-limited step of the given sign.
+
+    Over a short window reaching mostly before the onset (where the passage is still quiet), compare
+    "linear background" with "linear background + step at t" by the share of the window's variance the
+    step explains. Ringing later in the passage can look like a step over a few samples, but the entry
+    is the *first* place where one appears: the earliest local maximum within ``keep`` of the best share.
+    """
+    shares = np.zeros(len(grid))
+    for i, t in enumerate(grid):
+        m = (n > t - before) & (n < t + after)
+        if m.sum() < 5:
+            continue
+        base = np.column_stack([np.ones(m.sum()), n[m] - t])
+        full = np.column_stack([base, step(n[m] - t)])
+        c0, *_ = np.linalg.lstsq(base, y[m], rcond=None)
+        c1, *_ = np.linalg.lstsq(full, y[m], rcond=None)
+        r0 = y[m] - base @ c0
+        r1 = y[m] - full @ c1
+        if np.sign(c1[2]) == sign:
+            shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+    if not shares.any():
+        return None, 0.0
+    padded = np.r_[-1.0, shares, -1.0]
+    peaks = np.flatnonzero((shares >= padded[:-2]) & (shares >= padded[2:]) & (shares >= keep * shares.max()))
+    return float(grid[peaks[0]]), float(shares[peaks[0]])
+
+
+def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
+    """Joint least-squares onsets of the two pulses near (t_a0, t_b0) by variable projection.
+
+    Returns ``t_a, t_b, amplitudes, (lo, hi)`` with the window used; the start values come back when
+    the optimum moves more than ``max_move`` samples (a sign the fit left the events).
+    """
+    n = np.arange(template.size, dtype=float)
+    lo = max(0, int(t_a0 - margin))
+    hi = min(template.size, int(t_b0 + margin) + 1)
+    nn, yy = n[lo:hi], template[lo:hi]
+
+    def rss(q):
+        return _pair_rss(yy, nn, pulse, q[0], q[1])[0]
+
+    res = optimize.minimize(
+        rss, [t_a0, t_b0], method="Nelder-Mead",
+        options={"xatol": 1e-4, "fatol": 1e-14 * float(yy @ yy + 1e-300),
+                 "initial_simplex": [[t_a0, t_b0], [t_a0 + 0.3, t_b0], [t_a0, t_b0 + 0.3]]},
+    )
+    t_a, t_b = (float(v) for v in res.x)
+    if abs(t_a - t_a0) > max_move or abs(t_b - t_b0) > max_move or t_b <= t_a:
+        t_a, t_b = float(t_a0), float(t_b0)
+    _, coef = _pair_rss(yy, nn, pulse, t_a, t_b)
+    return t_a, t_b, coef, (lo, hi)
+
+
+def reject_outliers(values, *, k: float = 3.5) -> np.ndarray:
+    """Inlier mask: ``|v − median| <= k·1.4826·MAD`` (all inliers when the MAD is 0)."""
+    v = np.asarray(values, dtype=float)
+    if k <= 0:
+        raise ParameterError(f"k={k!r} must be > 0")
+    med = np.median(v)
+    mad = 1.4826 * np.median(np.abs(v - med))
+    if mad == 0:
+        return np.ones(v.size, bool)
+    return np.abs(v - med) <= k * mad
+
+
+def _profile(y, n, pulse, t_fixed, grid):
+    """RSS of the two-pulse fit over ``n`` as one onset runs over ``grid`` and the other stays at
+    ``t_fixed`` (vectorised 2×2 normal equations); also the amplitudes (moving, fixed)."""
+    pf = pulse(n - t_fixed)
+    pm = pulse(n[None, :] - np.asarray(grid, float)[:, None])
+    smm = np.einsum("gi,gi->g", pm, pm)
+    smf = pm @ pf
+    sff = pf @ pf
+    ym = pm @ y
+    yf = y @ pf
+    det = smm * sff - smf**2
+    det = np.where(det > 1e-12 * (smm * sff + 1e-300), det, np.nan)
+    a_m = (ym * sff - yf * smf) / det
+    a_f = (yf * smm - ym * smf) / det
+    rss = y @ y - (a_m * ym + a_f * yf)
+    return rss, a_m, a_f
+
+
+def _ambiguity(y, n, pulse, t_moving, t_fixed, grid, noise_rms, sign):
+    """How much worse (in units of the template's noise variance) the best fit with the moving onset
+    *away* from its solution is: small values mean another onset explains the passage about as well."""
+    rss, a_m, _a_f = _profile(y, n, pulse, t_fixed, grid)
+    ok = np.isfinite(rss) & (np.sign(a_m) == sign)
+    near = ok & (np.abs(grid - t_moving) <= 1.0)
+    far = ok & (np.abs(grid - t_moving) > 1.5)
+    if not near.any() or not far.any():
+        return math.inf
+    gap = float(np.min(rss[far]) - np.min(rss[near]))
+    return math.inf if noise_rms <= 0 else gap / noise_rms**2
+
+
+def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
+    """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
+    for _ in range(n_iter):
+        design = _pair_design(pulse, n, t_a, t_b)
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        jac = np.column_stack([design, -coef[0] * pulse.derivative(n - t_a),
+                               -coef[1] * pulse.derivative(n - t_b)])
+        step, *_ = np.linalg.lstsq(jac, y - design @ coef, rcond=None)
+        # a step larger than a sample means the linearisation is not to be trusted: damp it
+        scale = min(1.0, 1.0 / max(abs(step[2]), abs(step[3]), 1e-12))
+        t_a, t_b = t_a + scale * step[2], t_b + scale * step[3]
+    return float(t_a), float(t_b)
+
+
+def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
+    """T_AB (samples) of bootstrap templates: passages resampled with replacement, each re-fitted by a
+    few (batched) Gauss–Newton steps from the template solution."""
+    gen = np.random.default_rng(rng)
+    k = windows.shape[0]
+    tpl = windows[gen.integers(0, k, size=(int(n_boot), k))].mean(axis=1)
+    ta = np.full(tpl.shape[0], float(t_a))
+    tb = np.full(tpl.shape[0], float(t_b))
+    for _ in range(n_iter):
+        pa, pb = pulse(n[None, :] - ta[:, None]), pulse(n[None, :] - tb[:, None])
+        da, db = pulse.derivative(n[None, :] - ta[:, None]), pulse.derivative(n[None, :] - tb[:, None])
+        d = np.stack([pa, pb], axis=2)
+        coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
+                               np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]
+        resid = tpl - np.einsum("bwi,bi->bw", d, coef)
+        jac = np.stack([pa, pb, -coef[:, :1] * da, -coef[:, 1:] * db], axis=2)
+        jtj = np.einsum("bwi,bwj->bij", jac, jac) + 1e-12 * np.eye(4)
+        step = np.linalg.solve(jtj, np.einsum("bwi,bw->bi", jac, resid)[..., None])[..., 0]
+        scale = np.minimum(1.0, 1.0 / np.maximum(np.abs(step[:, 2:]).max(axis=1), 1e-12))
+        ta, tb = ta + scale * step[:, 2], tb + scale * step[:, 3]
+    return tb - ta
+
+
+def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
+    """Entry onset on ``grid``: two-pulse fit (B re-fitted) of least RSS whose A has B's opposite sign."""
+    best = (math.inf, None, 0.0)
+    for t_a in grid:
+        m = (n > t_a - settings.fit_margin_samples) & (n < t_b + settings.fit_margin_samples)
+        r, coef = _pair_rss(y[m], n[m], pulse, t_a, t_b)
+        a, b = coef[0], coef[1]
+        # compare windows of different length by the RSS per sample
+        r /= m.sum()
+        if np.sign(a) == -np.sign(amp_b) and np.sign(b) == np.sign(amp_b) and r < best[0]:
+            best = (r, float(t_a), float(a))
+    return best[1], best[2]
+
+
 @dataclass(frozen=True, kw_only=True)
 class EventAnalysis:
-    """Everything the event stage found (times in seconds from the first sample unless noted).
+    """What the event stage found (times in seconds from the first sample unless noted).
 
     Attributes
     ----------
     t_entry_s, t_exit_s, t_ab_s : ndarray
-        Per passage: A, B and B − A (one Gauss–Newton step of the template fit on that passage).
+        Per passage: A, B and B − A (linear influence of the passage on the template fit).
     jump_a, jump_b : ndarray
-        Per passage step amplitudes at A and B (record units, after the timing kernel).
-    residual_rms : ndarray
-        Per passage RMS residual of the fit windows.
+        Per passage pulse amplitudes at A and B (step heights in record units).
     passage_index : ndarray of int
         Fault-period number of each passage.
-    passage_start_s : ndarray
-        Start of each aligned passage segment (template sample 0), s.
-    template_t_ab_s : float
-        A→B interval of the template fit.
+    anchors_samples : ndarray
+        Aligned position of each passage (template sample ``pre`` sits there).
+    template_t_a_samples, template_t_b_samples : float
+        Fitted A and B in template samples; ``template_t_ab_s`` their difference in seconds.
+    t_ab_bootstrap_s : ndarray
+        T_AB of templates re-averaged from passages drawn with replacement (inliers only) and re-fitted
+        (Gauss–Newton from the template solution): the sampling distribution of ``template_t_ab_s``.
+    inliers : ndarray of bool
+        Passages whose T_AB agrees with the others (robust MAD rule).
+    template_jump_a, template_jump_b : float
+        Step heights fitted on the template.
+    evidence_a, evidence_b : float
+        Pulse amplitudes over the template's noise along the pulse (measured from the scatter of the
+        passages, so band-limited noise is not mistaken for white).
+    ambiguity : float
+        Likelihood gap (residual increase in units of the template's noise variance along the pulse)
+        between the fit
+        and the best fit with A or B elsewhere in the passage; small = the events are not unique.
+    onset_share : float
+        Share of the local variance of the averaged (broadband) passage that a downward step explains at
+        the coarse entry: the broadband evidence that the passage starts there.
+    onset_offset_samples : float
+        Fitted A minus the coarse broadband onset.
     period_s, fault_frequency_hz : float
-        Fault period refined by regression of passage times on passage index, and its inverse.
-    template : ndarray
-        Aligned average of the passages (timing signal).
-    fit : TemplateFit
+        Fault period from the regression of the passage positions on their index, and its inverse.
+    template, template_raw : ndarray
+        Averaged aligned passage of the timing signal and of the (mean-removed) record.
     timing : ndarray
-        The timing signal (resonance-inverted, kernel-filtered record) the events were fitted on.
-    resonance : ResonanceInverse or None
+        The record's timing signal (what the pulses were fitted on).
     noise_rms : float
-        Per-sample noise of the template (passage scatter / √N).
+        Per-sample noise of the timing template (passage scatter / √N).
+    fit_residual : float
+        Share of the template's energy in the fit window that the two-pulse model leaves unexplained,
+        beyond the template's own noise (≈ 0 when the model holds).
+    resonance : dict or None
+        The inverted in-band resonance (``frequency_hz``, ``q``), if any.
     secondary_events : int
-        Strong step groups elsewhere in the passage (a second defect?).
-    notes : tuple of str
-    settings : EventSettings
+        Other strong pulse groups in the passage (a second defect?).
+    alternative_t_ab_s : float or None
+        T_AB of the other reading (resonance inverted or not), when a resonance candidate was tried.
+    resonance_candidate : dict or None
+        The spectral peak that was tried as an in-band resonance (``frequency_hz``, ``q``, ``ratio``).
     """
 
     t_entry_s: np.ndarray
@@ -727,108 +653,87 @@ class EventAnalysis:
     t_ab_s: np.ndarray
     jump_a: np.ndarray
     jump_b: np.ndarray
-    residual_rms: np.ndarray
     passage_index: np.ndarray
-    passage_start_s: np.ndarray
-    template_t_ab_s: float
+    anchors_samples: np.ndarray
     template_t_a_samples: float
     template_t_b_samples: float
+    template_t_ab_s: float
+    t_ab_bootstrap_s: np.ndarray
+    inliers: np.ndarray
+    template_jump_a: float
+    template_jump_b: float
+    evidence_a: float
+    evidence_b: float
+    ambiguity: float
+    onset_share: float
+    onset_offset_samples: float
     period_s: float
     fault_frequency_hz: float
     fs_hz: float
     template: np.ndarray
-    fit: TemplateFit
+    template_raw: np.ndarray
     timing: np.ndarray
-    resonance: ResonanceInverse | None
     noise_rms: float
+    fit_residual: float
+    resonance: dict | None
     secondary_events: int
     notes: tuple[str, ...] = field(default=())
     settings: EventSettings = field(default_factory=EventSettings)
+    alternative_t_ab_s: float | None = None
+    resonance_candidate: dict | None = None
 
     @property
     def n_passages(self) -> int:
         return int(self.t_ab_s.size)
 
     def summary(self) -> dict:
+        """Scalars for JSON (per-passage arrays as lists)."""
         return {
             "n_passages": self.n_passages,
             "template_t_ab_s": self.template_t_ab_s,
+            "template_jump_a": self.template_jump_a,
+            "template_jump_b": self.template_jump_b,
+            "evidence_a": self.evidence_a,
+            "evidence_b": self.evidence_b,
             "period_s": self.period_s,
             "fault_frequency_hz": self.fault_frequency_hz,
             "noise_rms": self.noise_rms,
+            "resonance": self.resonance,
             "secondary_events": self.secondary_events,
-            "fit": self.fit.to_dict(),
-            "resonance": None if self.resonance is None else self.resonance.to_dict(),
-            "settings": self.settings.to_dict(),
+            "t_ab_s": self.t_ab_s.tolist(),
             "notes": list(self.notes),
+            "settings": self.settings.to_dict(),
         }
 
 
-# ---------------------------------------------------------------------------------------------------
-# the stage
-def _check_signal(x):
-    from diagnostics._checks import as_signal
-
-    return as_signal(x, name="x", min_samples=16)
-
-
-def _align(y, starts, length, *, max_lag, n_iter=3):
-    """Refine fractional segment starts by leave-one-out cross-correlation of derivatives."""
-    starts = np.asarray(starts, dtype=float).copy()
-    nt = max(length // 8, 2)
-    taper = np.ones(length)
-    ramp = 0.5 * (1 - np.cos(np.linspace(0, np.pi, nt)))
-    taper[:nt], taper[-nt:] = ramp, ramp[::-1]
-    corr_peak = np.ones(starts.size)
-    n = starts.size
-    nfft = sfft.next_fast_len(2 * length, real=True)
-    for it in range(n_iter):
-        seg = _extract(y, starts, length)
-        d = np.gradient(seg, axis=1) * taper
-        fd = sfft.rfft(d, nfft, axis=1)
-        loo = (n * fd.mean(axis=0)[None, :] - fd) / (n - 1)  # leave-one-out templates
-        cross = sfft.irfft(fd * np.conj(loo), nfft, axis=1)
-        lag = int(max_lag if it == 0 else 2)
-        lags = np.arange(-lag, lag + 1)
-        c = cross[:, lags % nfft]
-        k = np.argmax(c, axis=1)
-        shift = np.array([lags[0] + _parabolic(c[i], k[i]) for i in range(n)])
-        e_loo = np.sum(np.abs(loo) ** 2, axis=1) * 2 / nfft
-        corr_peak = c[np.arange(n), k] / np.sqrt(np.maximum(np.sum(d * d, axis=1) * e_loo, 1e-300))
-        starts += shift
-        if np.max(np.abs(shift)) < 1e-3:
+def _robust_period(index, position, period):
+    """Slope of position on passage index (iteratively down-weighting slip outliers)."""
+    k = np.asarray(index, float)
+    t = np.asarray(position, float)
+    keep = np.ones(k.size, bool)
+    slope = period
+    for _ in range(3):
+        if keep.sum() < 3:
             break
-    return starts, corr_peak
+        slope, icpt = np.polyfit(k[keep], t[keep], 1)
+        r = t - (slope * k + icpt)
+        mad = 1.4826 * np.median(np.abs(r[keep] - np.median(r[keep]))) + 1e-9
+        keep = np.abs(r) <= 4 * mad + 0.5
+    return float(slope)
 
 
-def _modes_of(tpl, center, length, t_max):
-    """Entry mode (between A and B, if long enough) and exit mode (after B) of the template."""
-    after = tpl[min(int(center) + 3, length - 20) : min(int(center) + 70, length)]
-    modes_after = damped_modes(after, order=6)
-    return modes_after
-
-
-def locate_events(
-    x,
-    fs,
-    *,
-    fault_frequency_hz,
-    settings: EventSettings | None = None,
-    kernel: StepKernel | None = None,
-) -> EventAnalysis:
-    """Find A (entry, down-step) and B (exit, up-step) in every passage of an outer-race fault.
+def locate_events(x, fs, *, fault_frequency_hz: float, settings: EventSettings | None = None):
+    """Find A and B in every passage of an outer-race fault and fit them to sub-sample precision.
 
     Parameters
     ----------
-    x : array_like, shape (n,)
-        Record (raw or offset-removed; not mutated). Acceleration, any unit.
+    x : (n,) array
+        The record (any units; mean and slow drift do not matter).
     fs : float
         Sampling rate, Hz.
     fault_frequency_hz : float
-        Measured outer-race fault frequency (BPFO) from the envelope spectrum; refined here.
+        Measured outer-race fault frequency (BPFO), Hz; sets the passage period.
     settings : EventSettings, optional
-    kernel : StepKernel, optional
-        Re-use a kernel built for the same settings (saves a few ms).
 
     Returns
     -------
@@ -837,208 +742,250 @@ def locate_events(
     Raises
     ------
     SignalError
-        Fewer than 3 complete fault periods, or no step pair could be fitted.
+        Fewer than 3 complete passages, or no exit pulse can be fitted.
     """
-    s = EventSettings() if settings is None else settings
-    x = _check_signal(x)
-    fs = float(fs)
-    if not (np.isfinite(fault_frequency_hz) and 0 < fault_frequency_hz < fs / 8):
-        raise ParameterError(
-            f"fault_frequency_hz={fault_frequency_hz!r} must be in (0, fs/8 = {fs / 8:g}) Hz"
+    settings = EventSettings() if settings is None else settings
+    x = as_signal(x, min_samples=16)
+    fs = check_fs(fs)
+    if not (math.isfinite(fault_frequency_hz) and 0 < fault_frequency_hz < fs / 4):
+        raise ParameterError(f"fault_frequency_hz={fault_frequency_hz!r} must be in (0, fs/4 = {fs / 4:g})")
+    notes = []
+    period = fs / fault_frequency_hz
+    raw = x - x.mean()
+    error = None
+
+    plain = None
+    try:
+        plain = _analyse(raw, fs, period, settings, None, notes)
+    except SignalError as exc:
+        error = exc
+    if settings.invert_resonance == "never":
+        if plain is None:
+            raise error
+        return plain
+    peak = _resonance_peak(raw, settings, period_samples=period)
+    if peak is None and settings.invert_resonance == "auto":
+        if plain is None:
+            raise error
+        return plain
+    nu0, q, peak_ratio = peak if peak is not None else (None, None, None)
+    if plain is not None and nu0 is not None:
+        # the averaged passage rings with the resonance after B: its pole pair is measured there far
+        # more precisely than from the spectrum's half-power width
+        nu0, q = _resonance_from_template(plain.template_raw, plain.template_t_b_samples, nu0, q)
+    if nu0 is None:
+        return plain
+    note = f"in-band resonance at {nu0 * fs:.0f} Hz (Q ≈ {q:.0f}) inverted before timing"
+    try:
+        inverted = _analyse(invert_resonance(raw, nu0, q), fs, period, settings,
+                            {"frequency_hz": nu0 * fs, "q": q}, [*notes, note])
+    except SignalError as exc:
+        if plain is None:
+            raise exc from None
+        return plain
+    # with and without inverting the resonance: keep the reading the pulse model explains best, and
+    # remember the other one (when they disagree the events depend on the inversion)
+    if plain is None or settings.invert_resonance == "always":
+        return inverted
+    best, other = sorted((plain, inverted), key=lambda r: r.fit_residual)
+    return dataclasses.replace(best, alternative_t_ab_s=other.template_t_ab_s,
+                               resonance_candidate={"frequency_hz": nu0 * fs, "q": q, "ratio": peak_ratio})
+
+
+def _resonance_from_template(template_raw, t_b, nu0, q, n_fit=48):
+    """Pole pair (ν0, Q) of the resonance ringing after B in the averaged passage (least-squares AR(2)
+    of the band around the spectral estimate); the spectral estimate when that fails."""
+    lo = int(t_b) + 3
+    seg_all = template_raw
+    if lo + 16 > seg_all.size:
+        return nu0, q
+    band = (max(0.6 * nu0, 0.01), min(1.4 * nu0, 0.49))
+    sos = signal.butter(2, [2 * band[0], 2 * band[1]], "bandpass", output="sos")
+    y = signal.sosfiltfilt(sos, seg_all)[lo:lo + n_fit]
+    a = np.column_stack([y[1:-1], y[:-2]])
+    coef, *_ = np.linalg.lstsq(a, y[2:], rcond=None)
+    roots = np.roots([1.0, -coef[0], -coef[1]])
+    root = roots[np.argmax(roots.imag)]
+    r, nu = float(abs(root)), float(abs(np.angle(root)) / (2 * np.pi))
+    if not (0.5 < r < 0.9995 and abs(nu - nu0) < 0.25 * nu0):
+        return nu0, q
+    return nu, float(-np.pi * nu / np.log(r))
+
+
+def _analyse(source, fs, period, settings, resonance, notes):
+    """Passages, template and pulse fit of one reading of the record (see :func:`locate_events`)."""
+    notes = list(notes)
+    x = source
+    y = timing_signal(source, fs, settings=settings)
+
+    pre = math.ceil(0.6 * period)
+    length = math.ceil(period)
+    margin = 24
+    anchors = find_passages(y, period_samples=period, slip_tolerance=settings.slip_tolerance)
+    anchors = anchors[(anchors - pre - margin >= 0) & (anchors - pre + length + margin <= x.size)]
+    if anchors.size < 3:
+        raise SignalError(
+            f"only {anchors.size} complete fault passages in {x.size} samples (period {period:.1f} samples); "
+            "need >= 3 — use a longer record"
         )
-    if kernel is None or (kernel.pass_fraction, kernel.stop_fraction) != (
-        s.pass_fraction,
-        s.stop_fraction,
-    ):
-        kernel = StepKernel(pass_fraction=s.pass_fraction, stop_fraction=s.stop_fraction)
-    notes: list[str] = []
-    y = timing_signal(x, fs, kernel=kernel)
-    period0 = fs / fault_frequency_hz
-    pre, post = s.window_pre_samples, s.window_post_samples
-    t_max = s.max_t_ab_fraction * period0
-    half = int(min(0.48 * period0, t_max + pre + post + 12))
-    length = 2 * half + 1
-    dy = np.gradient(y)
-    marker = _smooth(dy * dy, round(1e-3 * fs))
-    times, index, period = find_passages(
-        marker, fs, period_s=period0 / fs, slip_tolerance=s.slip_tolerance, margin_samples=half + 20
-    )
-    starts, corr = _align(y, times - half, length, max_lag=int(s.slip_tolerance * period0) + 3)
-    tpl = _extract(y, starts, length).mean(axis=0)
+    max_lag = int(max(3, math.ceil(settings.slip_tolerance * period)))
+    align_band = signal.butter(4, [0.05, 0.8], "bandpass", output="sos")
+    anchors = _align(signal.sosfiltfilt(align_band, source), anchors, pre, length, max_lag)
+    anchors = anchors[(anchors - pre - margin >= 0) & (anchors - pre + length + margin <= x.size)]
+    if anchors.size < 3:
+        raise SignalError("fewer than 3 passages survive alignment; use a longer record")
+    windows = _windows(y, anchors - pre, length)
+    raw_windows = _windows(source, anchors - pre, length)
+    template = windows.mean(axis=0)
+    template_raw = raw_windows.mean(axis=0)
+    n_pass = anchors.size
+    scatter = windows - template
+    noise_rms = float(np.sqrt(np.mean(scatter**2) * n_pass / max(n_pass - 1, 1)) / math.sqrt(n_pass))
 
-    # -- the ringing after the exit: shaft mode, and maybe a structural resonance to invert ----------
-    env = _smooth(np.gradient(tpl) ** 2, 5)
-    inside = slice(pre + 2, length - post - 2)
-    center = pre + 2 + int(np.argmax(env[inside]))
-    modes = damped_modes(tpl[center + 3 : min(center + 3 + int(0.3 * period0), length)], order=6)
-    res = detect_resonance(modes, fs) if s.resonance == "auto" else None
-    if res is not None:
-        notes.append(
-            f"in-band resonance at {res.frequency_hz:.0f} Hz (damping ratio "
-            f"{res.damping_ratio:.3f}) inverted before timing"
-        )
-        logger.info(notes[-1])
-        y = timing_signal(invert_resonance(x, res), fs, kernel=kernel)
-        starts, corr = _align(y, starts, length, max_lag=3)
-        tpl = _extract(y, starts, length).mean(axis=0)
-        env = _smooth(np.gradient(tpl) ** 2, 5)
-        center = pre + 2 + int(np.argmax(env[inside]))
-        modes = damped_modes(
-            tpl[center + 3 : min(center + 3 + int(0.3 * period0), length)], order=6
-        )
-    # passages that do not resemble the others (a transient, a knock) are left out of the template
-    med = np.median(corr)
-    mad = np.median(np.abs(corr - med)) * 1.4826
-    ok = corr >= min(med - 5 * mad, 0.5 * med)
-    if np.count_nonzero(~ok):
-        notes.append(
-            f"{np.count_nonzero(~ok)} passage(s) left out: they do not correlate with the others"
-        )
-    starts, index = starts[ok], index[ok]
-    if starts.size < 3:
-        raise SignalError(f"only {starts.size} passages resemble each other; at least 3 are needed")
-    seg = _extract(y, starts, length)
-    n_pass = seg.shape[0]
-    tpl = seg.mean(axis=0)
-    noise_rms = float(np.sqrt(np.mean(np.var(seg, axis=0, ddof=1)) / n_pass))
-    period, _, _ = _robust_line(index.astype(float), starts)
-    osc_modes = [m for m in modes if 0.02 * 2 * np.pi < m.omega_rad_per_sample < 0.3 * 2 * np.pi]
-    w2 = osc_modes[0].complex_omega if osc_modes else complex(2 * np.pi * 0.11, 0.04)
+    pulse = step_pulse(settings)
+    step = _lowpass_step(settings)
+    n = np.arange(length, dtype=float)
+    # B: the strongest pulse near the aligned exit
+    env = _envelope(template)
+    b_c = float(np.argmax(env[pre - 8:pre + 9]) + pre - 8)
+    _, t_b0, amp_b = _single_scan(template, n, pulse, np.arange(b_c - 4, b_c + 4.01, 0.25))
+    if t_b0 is None:
+        raise SignalError("no exit pulse could be fitted in the averaged passage")
+    # A: where the passage's broadband activity starts, of the opposite sign
+    t_max = settings.max_angle_fraction * period
+    lo = int(max(2, t_b0 - t_max - 6))
+    activity = signal.sosfiltfilt(signal.butter(2, 0.03, "highpass", output="sos"), template_raw)
+    cp = lo + _change_point(activity[lo:int(t_b0)])
+    # coarse entry: the downward band-limited step in the averaged record where activity starts
+    onset_grid = np.arange(max(lo, cp - 8.0), min(t_b0 - 0.75, cp + 8.0) + 1e-9, 0.25)
+    t_on, onset_share = _onset_scan(template_raw, n, step, onset_grid, sign=-np.sign(amp_b))
+    if t_on is None:
+        t_on = float(cp)
+        notes.append("no entry step found where the passage's activity starts")
+    t_a0, amp_a = _scan_entry(template, n, pulse, t_b0, amp_b,
+                              np.arange(max(lo, t_on - 1.5), min(t_b0 - 0.75, t_on + 1.5) + 1e-9, 0.125),
+                              settings)
+    if t_a0 is None:
+        raise SignalError("no entry pulse of the opposite sign to the exit pulse")
 
-    # -- coarse A and B: peaks of the high-band envelope (a jump's band-passed envelope is centred on it)
-    dt = np.gradient(tpl)
-    pos, red, amp = _scan(tpl, kernel, s)
-    ev = red / max(noise_rms**2, 1e-300)
-    ok_pos = (pos > pre + 2) & (pos < length - post - 3)
-    polarity = 1 if s.polarity == "+1" else -1
-    lo_b, hi_b = pre + 2 + int(0.3 * t_max), length - post - 3
+    t_a, t_b, coef, (w_lo, w_hi) = _fit_pair(template, pulse, t_a0, t_b0, settings.fit_margin_samples,
+                                             max_move=3.0)
+    if (t_a, t_b) == (t_a0, t_b0):
+        notes.append("joint fit moved far from the scan; kept the scan values")
+    if settings.refine_highpass_fractions is not None and (t_b - t_a) >= settings.refine_min_samples:
+        # second pass in a band further above the modes: the first pass has placed A and B, so the
+        # longer pulse of the narrower band no longer risks a wrong lobe, and less ringing leaks in
+        refine = EventSettings(highpass_fractions=settings.refine_highpass_fractions,
+                               lowpass_fractions=settings.lowpass_fractions)
+        y2 = timing_signal(source, fs, settings=refine)
+        windows2 = _windows(y2, anchors - pre, length)
+        pulse2 = step_pulse(refine)
+        t_a2, t_b2, coef2, lims2 = _fit_pair(windows2.mean(axis=0), pulse2, t_a, t_b,
+                                             settings.fit_margin_samples, max_move=1.5)
+        if (t_a2, t_b2) != (t_a, t_b):
+            y, windows, pulse = y2, windows2, pulse2
+            template = windows.mean(axis=0)
+            t_a, t_b, coef, (w_lo, w_hi) = t_a2, t_b2, coef2, lims2
+            scatter = windows - template
+            noise_rms = float(np.sqrt(np.mean(scatter**2) * n_pass / max(n_pass - 1, 1)) / math.sqrt(n_pass))
+    nn = n[w_lo:w_hi]
+    amp_a, amp_b = (float(c) for c in coef)
+    seg = template[w_lo:w_hi]
+    # unexplained share of the window's energy beyond what the template's own noise accounts for
+    fit_residual = float((_pair_rss(seg, nn, pulse, t_a, t_b)[0] - seg.size * noise_rms**2)
+                         / max(seg @ seg, 1e-300))
 
-    # A is the first event of a passage (the signal before it has decayed): the first of the steep
-    # falls before the steepest rise; B is the first of the steep rises after A (the swings after B
-    # can be steeper than B itself at the rig rate, so "steepest" alone would take a later swing).
-    def first_peak(v, lo, hi, frac):
-        seg_ = v[lo:hi]
-        loc_ = [
-            k
-            for k in range(1, seg_.size - 1)
-            if seg_[k] >= seg_[k - 1] and seg_[k] >= seg_[k + 1] and seg_[k] > 0
-        ]
-        if not loc_:
-            return None
-        top = max(seg_[k] for k in loc_)
-        k = min(k for k in loc_ if seg_[k] >= frac * top)
-        return lo + _parabolic(seg_, k)
+    # linear influence of each passage (delta method): d(theta) = pinv(J) @ (w - model)
+    design = _pair_design(pulse, nn, t_a, t_b)
+    jac = np.column_stack([
+        design,
+        -amp_a * pulse.derivative(nn - t_a),
+        -amp_b * pulse.derivative(nn - t_b),
+    ])
+    model = design @ coef
+    pinv = np.linalg.pinv(jac)
+    delta = (windows[:, w_lo:w_hi] - model) @ pinv.T
+    # The template's noise is band-limited like the pulse, so a pulse-shaped fit captures far more of it
+    # than white noise of the same variance would: measure the noise *along the pulse* from the scatter
+    # of the passages' projections on it, and express evidence and ambiguity in that unit.
+    p_b = pulse(nn - t_b)
+    p_norm = float(np.sqrt(p_b @ p_b))
+    proj = (windows[:, w_lo:w_hi] - windows[:, w_lo:w_hi].mean(axis=0)) @ (p_b / p_norm)
+    pulse_noise = float(np.std(proj, ddof=1) / math.sqrt(n_pass)) if n_pass > 1 else 0.0
+    p_a = pulse(nn - t_a)
+    if pulse_noise > 0:
+        evidence_a = float(abs(amp_a) * np.sqrt(p_a @ p_a) / pulse_noise)
+        evidence_b = float(abs(amp_b) * p_norm / pulse_noise)
+    else:
+        evidence_a = evidence_b = math.inf
 
-    lo_b, hi_b = pre + 2, length - post - 3
-    k_rise = lo_b + int(np.argmax(polarity * dt[lo_b:hi_b]))
-    ta_first = first_peak(-polarity * dt, lo_b, k_rise, 0.25)
-    if ta_first is None:
-        raise SignalError("no down-step (entry, A) found in the passage template")
-    tb_first = first_peak(
-        polarity * dt, int(ta_first + 1.5), min(hi_b, int(ta_first + t_max) + 2), 0.5
-    )
-    if tb_first is None:
-        raise SignalError("no up-step (exit, B) found after the entry step in the passage template")
-    tb0 = tb_first
-    starts_a = [ta_first]
-    kb = int(np.argmin(np.abs(pos - tb0)))
+    t_a_i = t_a + delta[:, 2]
+    t_b_i = t_b + delta[:, 3]
+    # is the entry unique? profile A over the whole search range with B at its solution (and B likewise)
+    t_max = settings.max_angle_fraction * period
+    lo_a = max(2.0, t_b - t_max - 6)
+    win = (n >= lo_a - settings.fit_margin_samples) & (n <= t_b + settings.fit_margin_samples)
+    # (a second pulse right at B would only patch B's shape: keep A's alternatives clear of it)
+    grid_a = np.arange(lo_a, t_b - 3.0, 0.25)
+    ambiguity_a = _ambiguity(template[win], n[win], pulse, t_a, t_b, grid_a, pulse_noise, np.sign(amp_a))
+    grid_b = np.arange(max(t_a + 3.0, t_b - 6.0), min(t_b + 6.0, length - 2.0), 0.25)
+    ambiguity_b = _ambiguity(template[win], n[win], pulse, t_b, t_a, grid_b, pulse_noise, np.sign(amp_b))
+    ambiguity = min(ambiguity_a, ambiguity_b)
+    inliers = reject_outliers(t_b_i - t_a_i, k=settings.outlier_k)
+    if inliers.sum() < 3:
+        inliers = np.ones(n_pass, bool)
+    seg_windows = windows[:, w_lo:w_hi]
+    if not inliers.all():
+        # the fit on the agreeing passages only
+        t_a, t_b = _gauss_newton(seg_windows[inliers].mean(axis=0), nn, pulse, t_a, t_b)
+        notes.append(f"{int((~inliers).sum())} of {n_pass} passages dropped as outliers")
+    boot = _bootstrap_t_ab(seg_windows[inliers], nn, pulse, t_a, t_b, n_boot=settings.n_bootstrap,
+                           rng=settings.seed)
+    start = anchors - pre
+    k_index = np.rint((anchors - anchors[0]) / period).astype(int)
+    period_fit = _robust_period(k_index, anchors, period)
+    if abs(period_fit / period - 1) > 0.02:
+        notes.append(f"passage spacing {period_fit:.2f} samples differs from the fault period {period:.2f}")
+        period_fit = period
 
-    # -- fine fit: each onset by a bounded 1-D variable-projection fit of its own window ------------
-    def fit_one(t0, other, bound=1.0):
-        f = lambda t: _one_rss(tpl, kernel, s, t, other)  # noqa: E731
-        r = optimize.minimize_scalar(
-            f, bounds=(t0 - bound, t0 + bound), method="bounded", options={"xatol": 1e-4}
-        )
-        return float(r.x), float(r.fun)
+    # other strong pulses in the passage, away from A and B
+    clean = template - _pair_design(pulse, n, t_a, t_b) @ coef
+    guard = (n > t_a - 6) & (n < t_b + 6)
+    peaks, _ = signal.find_peaks(np.abs(clean), height=max(6 * noise_rms, 0.35 * abs(amp_a)), distance=8)
+    secondary = int(np.sum(~guard[peaks])) if peaks.size else 0
+    if secondary:
+        notes.append(f"{secondary} other strong pulse(s) in the averaged passage")
 
-    best = None
-    for ta0 in starts_a:
-        ta1, _ = fit_one(ta0, tb0)
-        tb1, _ = fit_one(tb0, ta1)
-        ta1, ra = fit_one(ta1, tb1, bound=0.5)
-        tb1, _ = fit_one(tb1, ta1, bound=0.5)
-        ja_t, _ = _one_fit(tpl[None, :], kernel, s, ta1, tb1)
-        jb_t, _ = _one_fit(tpl[None, :], kernel, s, tb1, ta1)
-        good = polarity * ja_t[0] < 0 < polarity * jb_t[0] and tb1 - ta1 > 1.0
-        key = (not good, ra)
-        if best is None or key < best[0]:
-            best = (key, ta1, tb1)
-    _, ta, tb = best
-    logger.debug("A starts %s, B %.2f -> A %.3f B %.3f", starts_a, tb0, ta, tb)
-
-    # -- per passage: one Gauss–Newton step of each onset fit from the template solution -------------
-    infl = np.empty((n_pass, 2))
-    jumps_i = []
-    resid_sq = np.zeros(n_pass)
-    n_res = 0
-    for e, (t_e, t_o) in enumerate(((ta, tb), (tb, ta))):
-        h = 1e-3
-        _, rp = _one_fit(tpl[None, :], kernel, s, t_e + h, t_o)
-        _, rm = _one_fit(tpl[None, :], kernel, s, t_e - h, t_o)
-        jac = (rp[0] - rm[0]) / (2 * h)
-        _, rdev = _one_fit(seg - tpl[None, :], kernel, s, t_e, t_o)
-        infl[:, e] = -(rdev @ jac) / max(float(jac @ jac), 1e-300)
-        amp_i, r_i = _one_fit(seg, kernel, s, t_e, t_o)
-        jumps_i.append(amp_i)
-        resid_sq += np.sum(r_i**2, axis=1)
-        n_res += r_i.shape[1]
-    ja, jb = jumps_i
-    (tja,), r_a = _one_fit(tpl[None, :], kernel, s, ta, tb)
-    (tjb,), r_b = _one_fit(tpl[None, :], kernel, s, tb, ta)
-    wins = [_one_window(ta, s, length), _one_window(tb, s, length)]
-    win_idx = np.concatenate([np.arange(lo, hi) for lo, hi in wins])
-    yw = tpl[win_idx]
-    rss = float(np.sum(r_a**2) + np.sum(r_b**2))
-    sst = float(np.sum((yw - yw.mean()) ** 2))
-    se_a = max(float(np.std(ja, ddof=1)) / math.sqrt(n_pass), 1e-300)
-    se_b = max(float(np.std(jb, ddof=1)) / math.sqrt(n_pass), 1e-300)
-    fit = TemplateFit(
-        t_a=ta,
-        t_b=tb,
-        omega_between=complex(w2),
-        omega_after=complex(w2),
-        jump_a=float(tja),
-        jump_b=float(tjb),
-        residual_rms=math.sqrt(rss / yw.size),
-        signal_rms=float(np.sqrt(np.mean((yw - yw.mean()) ** 2))),
-        r_squared=1.0 - rss / max(sst, 1e-300),
-        evidence_a=float((tja / se_a) ** 2),
-        evidence_b=float((tjb / se_b) ** 2),
-        windows=tuple((int(a), int(b)) for a, b in wins),
-        polarity=polarity,
-    )
-    resid = np.sqrt(resid_sq / max(n_res, 1))
-    # -- strong steps away from this A/B pair: a second defect? -------------------------------------
-    # (the ringing after B is part of this event; a second defect shows up as steps before A)
-    away = ok_pos & (pos < ta - 2 * pre)
-    strong = away & (ev > 0.3 * ev[kb]) & (polarity * amp > 0)
-    secondary = 0
-    if np.any(strong):
-        secondary = int(1 + np.count_nonzero(np.diff(np.sort(pos[strong])) > 2 * (pre + post)))
-        notes.append(f"{secondary} other strong step group(s) in each passage (a second defect?)")
-    t_a_i = starts + ta + infl[:, 0]
-    t_b_i = starts + tb + infl[:, 1]
     return EventAnalysis(
-        t_entry_s=t_a_i / fs,
-        t_exit_s=t_b_i / fs,
+        t_entry_s=(start + t_a_i) / fs,
+        t_exit_s=(start + t_b_i) / fs,
         t_ab_s=(t_b_i - t_a_i) / fs,
-        jump_a=ja,
-        jump_b=jb,
-        residual_rms=resid,
-        passage_index=index.astype(int),
-        passage_start_s=starts / fs,
-        template_t_ab_s=(tb - ta) / fs,
-        template_t_a_samples=ta,
-        template_t_b_samples=tb,
-        period_s=period / fs,
-        fault_frequency_hz=fs / period,
+        jump_a=amp_a + delta[:, 0],
+        jump_b=amp_b + delta[:, 1],
+        passage_index=k_index,
+        anchors_samples=anchors,
+        template_t_a_samples=t_a,
+        template_t_b_samples=t_b,
+        template_t_ab_s=(t_b - t_a) / fs,
+        t_ab_bootstrap_s=boot / fs,
+        inliers=inliers,
+        template_jump_a=float(amp_a),
+        template_jump_b=float(amp_b),
+        evidence_a=evidence_a,
+        evidence_b=evidence_b,
+        ambiguity=ambiguity,
+        onset_share=onset_share,
+        onset_offset_samples=float(t_a - t_on),
+        period_s=period_fit / fs,
+        fault_frequency_hz=fs / period_fit,
         fs_hz=fs,
-        template=tpl,
-        fit=fit,
+        template=template,
+        template_raw=template_raw,
         timing=y,
-        resonance=res,
         noise_rms=noise_rms,
+        fit_residual=fit_residual,
+        resonance=resonance,
         secondary_events=secondary,
         notes=tuple(notes),
-        settings=s,
+        settings=settings,
     )

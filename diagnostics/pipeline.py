@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 from dataclasses import asdict, dataclass, field
 
-from diagnostics.events import EventSettings, StepKernel, locate_events
+from diagnostics.events import EventSettings, locate_events
 from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
 from diagnostics.prewhiten import cepstrum_prewhiten
@@ -38,9 +38,8 @@ class DiagnosisConfig:
     prewhiten: bool | str = "auto"
     raw_match_tolerance: float = 0.005
     events: EventSettings = field(default_factory=EventSettings)
-    n_bootstrap: int = 2000
-    seed: int = 0
     min_samples: float = 2.0
+    min_evidence: tuple[float, float] = (2.0, 6.0)
     model_floor_samples: float = 0.1
 
     def to_dict(self) -> dict:
@@ -55,8 +54,6 @@ class DiagnosisPipeline:
 
     def __init__(self, config: DiagnosisConfig | None = None):
         self.config = DiagnosisConfig() if config is None else config
-        e = self.config.events
-        self._kernel = StepKernel(pass_fraction=e.pass_fraction, stop_fraction=e.stop_fraction)
 
     def run(self, x, fs_hz, *, shaft_speed_hz, bearing, file=None, warn: bool = True) -> Diagnosis:
         c = self.config
@@ -101,8 +98,7 @@ class DiagnosisPipeline:
             return Diagnosis(**common, **empty, verdict=verdict, notes=tuple(notes),
                              warnings=tuple(warnings), stages=stages)
         try:
-            ev = locate_events(sig, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events,
-                               kernel=self._kernel)
+            ev = locate_events(sig, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
         except SignalError as exc:
             notes.append(f"entry/exit events could not be fitted: {exc}")
             return Diagnosis(**common, **empty, verdict="outer-race fault; entry/exit not resolved",
@@ -110,8 +106,8 @@ class DiagnosisPipeline:
         stages["events"] = ev
         notes += list(ev.notes)
         w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
-                           n_bootstrap=c.n_bootstrap, seed=c.seed, min_samples=c.min_samples,
-                           model_floor_samples=c.model_floor_samples)
+                           min_samples=c.min_samples, model_floor_samples=c.model_floor_samples,
+                           min_evidence=c.min_evidence)
         stages["width"] = w
         if ev.secondary_events:
             warnings.append("more than one step group per passage: two defects? no width reported")

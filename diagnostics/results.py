@@ -67,7 +67,7 @@ class Diagnosis:
     stages: dict = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        """JSON-ready mapping with the keys of issue 3 plus ``verdict``, ``notes``, ``warnings``, ``settings``."""
+        """JSON-ready mapping: the keys of issue 3 plus ``verdict``, ``notes``, ``warnings``, ``settings``."""
         return {
             "file": self.file,
             "fs_hz": float(self.fs_hz),

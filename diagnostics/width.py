@@ -18,22 +18,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from diagnostics.events import reject_outliers
 from simulator.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
 from spall.errors import ParameterError
 
 __all__ = ["WidthEstimate", "bootstrap_mean_ci", "estimate_width", "reject_outliers"]
-
-
-def reject_outliers(values, *, k: float = 3.5) -> np.ndarray:
-    """Inlier mask: ``|v − median| <= k·1.4826·MAD`` (all inliers when the MAD is 0)."""
-    v = np.asarray(values, dtype=float)
-    if k <= 0:
-        raise ParameterError(f"k={k!r} must be > 0")
-    med = np.median(v)
-    mad = 1.4826 * np.median(np.abs(v - med))
-    if mad == 0:
-        return np.ones(v.size, bool)
-    return np.abs(v - med) <= k * mad
 
 
 def bootstrap_mean_ci(values, *, n_boot: int = 2000, level: float = 0.95, rng=None) -> tuple[float, float]:
@@ -79,9 +68,18 @@ class WidthEstimate:
         return d
 
 
-def estimate_width(events, *, bearing, fault_frequency_hz: float, n_bootstrap: int = 2000, seed=0,
-                   level: float = 0.95, min_samples: float = 2.0, model_floor_samples: float = 0.1,
-                   outlier_k: float = 3.5) -> WidthEstimate:
+def estimate_width(
+    events,
+    *,
+    bearing,
+    fault_frequency_hz: float,
+    level: float = 0.95,
+    min_samples: float = 2.0,
+    model_floor_samples: float = 0.1,
+    model_floor_relative: float = 0.002,
+    min_evidence: tuple[float, float] = (2.0, 6.0),
+    max_relative_interval: float = 0.3,
+) -> WidthEstimate:
     """Combine the passages of an :class:`~diagnostics.events.EventAnalysis` into a width.
 
     Parameters
@@ -89,57 +87,73 @@ def estimate_width(events, *, bearing, fault_frequency_hz: float, n_bootstrap: i
     events : EventAnalysis
     bearing : str or BearingGeometry
     fault_frequency_hz : float
-        Measured BPFO (the regression of passage times in ``events`` is the most precise value).
-    n_bootstrap : int
-        Bootstrap resamples over passages.
-    seed : int, SeedSequence or Generator
+        Measured BPFO, Hz (the regression of passage times in ``events`` is the most precise value).
+    level : float
+        Confidence level of the interval.
     min_samples : float
         Resolution floor of T_AB in samples (spec: ~2 samples).
-    model_floor_samples : float
-        Model-error allowance (1σ, samples) added in quadrature to the bootstrap interval.
+    model_floor_samples, model_floor_relative : float
+        Model error (1σ) added in quadrature to the bootstrap interval: ``hypot(floor_samples,
+        relative·T)``. Calibrated on noise-free simulations, where the passages agree exactly and the
+        bootstrap alone would give a zero-width interval (largest error seen: 0.12 samples at 0.5 mm,
+        0.4 % above 1 mm).
+    min_evidence : (float, float)
+        Smallest evidence (pulse amplitude over the noise along the pulse, see
+        :class:`~diagnostics.events.EventAnalysis`) of the entry and of the exit step for a width. The
+        entry is also located by the broadband onset of the passage, so it needs less than the exit;
+        calibrated on simulations at 0 and −5 dB, where below these values the events were wrong.
+    max_relative_interval : float
+        Widest interval, relative to T_AB, for a width.
     """
     g = get_bearing(bearing)
     fs = events.fs_hz
     wc = float(cage_speed_from_bpfo(fault_frequency_hz, g))
-    t_i = np.asarray(events.t_ab_s, dtype=float)
-    keep = reject_outliers(t_i, k=outlier_k)
-    if keep.sum() < 3:
-        keep = np.ones(t_i.size, bool)
-    # the template is the mean of all passages; remove the dropped ones to first order
-    t_ab = float(events.template_t_ab_s + (t_i[keep].mean() - t_i.mean()))
-    lo, hi = bootstrap_mean_ci(t_i[keep] - t_i[keep].mean() + t_ab, n_boot=n_bootstrap, level=level, rng=seed)
-    z = 1.959963984540054
-    floor = z * model_floor_samples / fs
-    hw_lo = math.hypot(t_ab - lo, floor)
-    hw_hi = math.hypot(hi - t_ab, floor)
-    ci = (t_ab - hw_lo, t_ab + hw_hi)
+    keep = np.asarray(events.inliers, bool)
+    t_ab = float(events.template_t_ab_s)
+    # percentile interval of the re-fitted bootstrap templates, re-centred on the estimate
+    boot = np.asarray(events.t_ab_bootstrap_s, float)
+    a = 0.5 * (1 - level)
+    q_lo, q_hi = np.quantile(boot, [a, 1 - a]) if boot.size >= 20 else (t_ab, t_ab)
+    lo, hi = t_ab - (np.median(boot) - q_lo), t_ab + (q_hi - np.median(boot))
+    z = float(_normal_quantile(0.5 + level / 2))
+    floor = z * math.hypot(model_floor_samples, model_floor_relative * t_ab * fs) / fs
+    ci = (t_ab - math.hypot(t_ab - lo, floor), t_ab + math.hypot(hi - t_ab, floor))
 
     def width(t):
-        return float(angle_to_width(wc * max(t, 0.0), g))
+        return float(angle_to_width(wc * min(max(t, 0.0), math.pi / wc), g))
 
     raw_width = width(t_ab)
     min_width = width(min_samples / fs)
-    reasons = []
-    fit = events.fit
-    pol = fit.polarity
     t_samples = t_ab * fs
+    reasons = []
     if t_samples < min_samples:
         reasons.append(f"T_AB = {t_samples:.2f} samples is below the {min_samples:g}-sample floor")
-    if ci[0] * fs < 0.75 * min_samples:
+    if ci[0] * fs < 1.0:
         reasons.append(f"the interval reaches {ci[0] * fs:.2f} samples: A and B are not separated")
-    if not pol * fit.jump_a < 0:
-        reasons.append("the entry step is not downward")
-    if not pol * fit.jump_b > 0:
-        reasons.append("the exit step is not upward")
-    if abs(fit.jump_b) <= abs(fit.jump_a):
+    if events.evidence_a < min_evidence[0] or events.evidence_b < min_evidence[1]:
+        reasons.append(
+            f"weak steps (evidence {events.evidence_a:.1f} at A, {events.evidence_b:.1f} at B; "
+            f"need {min_evidence[0]:g} and {min_evidence[1]:g})"
+        )
+    if abs(events.onset_offset_samples) > 1.5:
+        reasons.append(
+            f"the fitted entry lies {events.onset_offset_samples:+.1f} samples from the broadband "
+            "onset of the passage"
+        )
+    if abs(events.template_jump_b) < 0.8 * abs(events.template_jump_a):
         reasons.append("the exit step is not larger than the entry step")
-    sign_share = float(np.mean((pol * events.jump_a[keep] < 0) & (pol * events.jump_b[keep] > 0)))
-    if sign_share < 0.8:
-        reasons.append(f"only {100 * sign_share:.0f} % of the passages show a down-step then an up-step")
-    if min(fit.evidence_a, fit.evidence_b) < 16:
-        reasons.append(f"weak steps (t² {fit.evidence_a:.1f} at A, {fit.evidence_b:.1f} at B, need 16)")
-    if (ci[1] - ci[0]) > 0.5 * max(t_ab, 1e-300):
-        reasons.append("the interval is wider than half the estimate")
+    if (ci[1] - ci[0]) > max_relative_interval * max(t_ab, 1e-300):
+        reasons.append(f"the interval is wider than {100 * max_relative_interval:.0f} % of the estimate")
+    if keep.mean() < 0.6:
+        reasons.append(f"only {100 * keep.mean():.0f} % of the passages agree")
+    cand = events.resonance_candidate
+    if (cand is not None and events.alternative_t_ab_s is not None and cand["q"] >= 7 and cand["ratio"] >= 8
+            and abs(events.alternative_t_ab_s - t_ab) * fs > max(0.5, 0.03 * t_samples)):
+        reasons.append(f"the events depend on inverting the resonance at {cand['frequency_hz']:.0f} Hz "
+                       f"(T_AB {t_samples:.2f} vs {events.alternative_t_ab_s * fs:.2f} samples)")
+    if events.fit_residual > 0.03:
+        reasons.append(f"the two-step model leaves {100 * events.fit_residual:.0f} % of the passage "
+                       "unexplained")
     if events.secondary_events:
         reasons.append("other strong steps in each passage (a second defect?)")
     resolvable = not reasons
@@ -148,14 +162,30 @@ def estimate_width(events, *, bearing, fault_frequency_hz: float, n_bootstrap: i
         verdict = f"width {w * 1e3:.3f} mm (95 % interval {wci[0] * 1e3:.3f}–{wci[1] * 1e3:.3f} mm)"
     else:
         w, wci = None, None
-        bound = max(min_width, width(ci[1])) if t_samples < 2 * min_samples else None
-        if bound is not None:
+        if t_samples < 2 * min_samples:
+            bound = max(min_width, width(ci[1]))
             verdict = f"below resolution: L < {bound * 1e3:.2f} mm (" + "; ".join(reasons) + ")"
         else:
             verdict = "no width: A and B are not separable with confidence (" + "; ".join(reasons) + ")"
     return WidthEstimate(
-        t_ab_s=t_ab, t_ab_ci_s=(float(ci[0]), float(ci[1])), t_ab_samples=t_samples, width_m=w,
-        width_ci_m=wci, raw_width_m=raw_width, resolvable=resolvable, min_resolvable_width_m=min_width,
-        cage_speed_rad_s=wc, n_used=int(keep.sum()), n_rejected=int((~keep).sum()), inliers=keep,
-        verdict=verdict, reasons=tuple(reasons),
+        t_ab_s=t_ab,
+        t_ab_ci_s=(float(ci[0]), float(ci[1])),
+        t_ab_samples=t_samples,
+        width_m=w,
+        width_ci_m=wci,
+        raw_width_m=raw_width,
+        resolvable=resolvable,
+        min_resolvable_width_m=min_width,
+        cage_speed_rad_s=wc,
+        n_used=int(keep.sum()),
+        n_rejected=int((~keep).sum()),
+        inliers=keep,
+        verdict=verdict,
+        reasons=tuple(reasons),
     )
+
+
+def _normal_quantile(p: float) -> float:
+    from scipy.special import ndtri
+
+    return float(ndtri(p))

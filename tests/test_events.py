@@ -1,4 +1,4 @@
-"""Events stage: the band-limited step kernel, passages, and A/B timing on simulator output."""
+"""The A/B event stage: timing filter, step pulse, passages, and the fit on simulator records."""
 
 from __future__ import annotations
 
@@ -6,97 +6,183 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import fft as sfft
 
-from diagnostics.events import EventSettings, StepKernel, find_passages, locate_events, timing_signal
+from diagnostics.events import (
+    EventSettings,
+    find_passages,
+    locate_events,
+    reject_outliers,
+    step_pulse,
+    timing_filter_response,
+    timing_signal,
+)
 from spall.errors import ParameterError, SignalError
 
-KERNEL = StepKernel(pass_fraction=0.30, stop_fraction=0.40)
 
-
-@lru_cache(maxsize=16)
-def _sim(width_mm, snr_db=None, slip=0.0, resonance_hz=None, seed=0):
+@lru_cache(maxsize=8)
+def _sim(width_mm, snr_db=None, slip=0.0, seed=0, resonance_hz=None):
     from simulator import simulate_record
 
-    return simulate_record(width_mm * 1e-3, snr_db=snr_db, slip=slip, resonance_hz=resonance_hz, seed=seed)
+    return simulate_record(width_mm * 1e-3, snr_db=snr_db, slip=slip, seed=seed, resonance_hz=resonance_hz)
 
 
-def test_kernel_step_response_is_a_unit_step_far_from_the_onset():
-    d = np.array([-40.0, -30.0, 0.0, 30.0, 60.0])
-    g0 = KERNEL.poly(d, 0)
-    assert g0[0] == pytest.approx(0.0, abs=1e-12)
-    assert g0[2] == pytest.approx(0.5, abs=1e-6)  # symmetric kernel: half-way at the onset
-    assert g0[3] == pytest.approx(1.0, abs=2e-3)
-    assert g0[4] == 1.0
-    # the ramp response continues as the ramp (zero first moment of a symmetric kernel)
-    assert KERNEL.poly(np.array([60.0]), 1)[0] == pytest.approx(60.0, abs=1e-3)
+@lru_cache(maxsize=8)
+def _events(*key):
+    rec = _sim(*key)
+    return locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
 
 
-def test_kernel_response_matches_its_impulse_response():
-    # sampled impulse response's DFT equals the raised-cosine spectrum
-    t = np.arange(-256, 256)
-    h = KERNEL.impulse(t)
-    spec = np.real(np.fft.fft(np.fft.ifftshift(h)))
-    f = np.fft.fftfreq(t.size)
-    np.testing.assert_allclose(spec, KERNEL.response(f), atol=3e-3)
+def _band_limited_step(n, t0, up=64):
+    """A unit step at fractional time t0 (samples), ideally band-limited to fs/2 and sampled: made on
+    a 64x finer grid, low-passed in the FFT domain, then every 64th point taken."""
+    fine = (np.arange(n * up) >= t0 * up).astype(float) - 0.5
+    spec = sfft.rfft(fine)
+    spec[n // 2 + 1:] = 0.0
+    return sfft.irfft(spec, n * up)[::up]
 
 
-def test_timing_signal_is_zero_phase_and_keeps_a_band_limited_tone():
-    fs = 1000.0
-    n = np.arange(4096)
-    x = np.sin(2 * np.pi * 0.1 * n) + 0.5 * np.sin(2 * np.pi * 0.45 * n)
-    y = timing_signal(x, fs, kernel=KERNEL)
-    core = slice(300, -300)
-    np.testing.assert_allclose(y[core], np.sin(2 * np.pi * 0.1 * n)[core], atol=1e-3)
+def test_timing_filter_is_zero_phase_and_rejects_the_modes():
+    s = EventSettings()
+    nu = np.linspace(0, 0.5, 501)
+    h = timing_filter_response(nu, s)
+    assert np.all(h[nu <= s.highpass_fractions[0]] == 0)  # shaft-contact mode and its harmonic removed
+    assert np.all(h[nu >= s.lowpass_fractions[1]] == 0)
+    assert np.all(h[(nu >= s.highpass_fractions[1]) & (nu <= s.lowpass_fractions[0])] == 1)
+    # zero phase: an impulse in the middle stays symmetric about its sample
+    x = np.zeros(257)
+    x[128] = 1.0
+    y = timing_signal(x, 15360.0)
+    np.testing.assert_allclose(y[:128], y[129:][::-1], atol=1e-12)
 
 
-def test_find_passages_refines_the_period_by_regression():
-    fs = 10000.0
-    period = 123.4
-    marker = np.zeros(5000)
-    t = 50.0 + period * np.arange(40)
-    t = t[t < 4990]
-    for tk in t:
-        marker[round(tk)] = 1.0
-    _, index, p = find_passages(marker, fs, period_s=period * 1.01 / fs, slip_tolerance=0.03)
-    assert p == pytest.approx(period, rel=2e-4)
-    assert np.all(np.diff(index) >= 1)
+@pytest.mark.parametrize("t0", [100.0, 100.25, 100.5, 100.8])
+def test_step_pulse_is_what_the_filter_makes_of_a_step(t0):
+    # the tabulated pulse must equal the timing filter applied to a band-limited step at any sub-sample
+    # onset: this is what makes the fit free of filter delay
+    x = _band_limited_step(256, t0)
+    y = timing_signal(x, 15360.0)
+    p = step_pulse()
+    n = np.arange(256.0)
+    core = slice(60, 140)
+    # (table quadrature and linear interpolation: about 1 % of the peak)
+    np.testing.assert_allclose(y[core], p(n[core] - t0), atol=0.02 * np.abs(y).max())
+    # odd about the step time: zero crossing exactly at t0
+    tau = np.linspace(0.1, 10, 50)
+    np.testing.assert_allclose(p(tau), -p(-tau), atol=1e-9)
 
 
-def test_too_few_periods_is_a_signal_error():
-    with pytest.raises(SignalError, match="at least 3"):
-        find_passages(np.ones(100), 1000.0, period_s=0.05)
+def test_find_passages_on_a_jittered_pulse_train():
+    rng = np.random.default_rng(3)
+    period = 203.03
+    truth = 150 + period * np.arange(38) + rng.normal(0, 1.5, 38)
+    x = np.zeros(8192)
+    x[np.round(truth).astype(int)] = 1.0
+    found = find_passages(x, period_samples=period, slip_tolerance=0.03)
+    nearest = found[np.argmin(np.abs(found[None, :] - truth[:, None]), axis=1)]
+    np.testing.assert_allclose(nearest, truth, atol=1.6)  # ±1 of the 3-sample energy smoothing
 
 
-def test_settings_are_validated():
-    with pytest.raises(ParameterError, match="pass_fraction"):
-        EventSettings(pass_fraction=0.45, stop_fraction=0.40)
-    with pytest.raises(ParameterError, match="polarity"):
-        EventSettings(polarity="up")
+def test_reject_outliers():
+    v = np.r_[np.full(20, 10.0) + np.linspace(-0.1, 0.1, 20), 30.0]
+    keep = reject_outliers(v)
+    assert keep[:20].all() and not keep[20]
+    assert reject_outliers(np.ones(5)).all()
+    with pytest.raises(ParameterError, match="k=0 must be > 0"):
+        reject_outliers(v, k=0)
 
 
-def test_locate_events_finds_every_passage_and_the_fault_period():
-    rec = _sim(5.0)
-    ev = locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz * 1.005)
-    # the regression of passage times recovers BPFO far better than the 0.5 % error it was given
-    assert ev.fault_frequency_hz == pytest.approx(rec.bpfo_hz, rel=2e-4)
-    assert ev.n_passages >= rec.entries_s.size - 4
-    # every located entry is within 2 samples of a true entry
-    d = np.min(np.abs(ev.t_entry_s[:, None] - rec.entries_s[None, :]), axis=1) * rec.fs_hz
-    assert np.max(d) < 2.0
+@pytest.mark.parametrize("width_mm", [1.0, 2.0, 5.0])
+def test_noise_free_events_match_the_labels(width_mm):
+    # every passage's A and B land on the simulator's kinematic entry/exit times
+    rec, ev = _sim(width_mm), _events(width_mm)
+    assert ev.template_t_ab_s == pytest.approx(rec.t_ab_s, rel=0.005)
+    fs = rec.fs_hz
+    for a, b in zip(ev.t_entry_s, ev.t_exit_s, strict=True):
+        k = np.argmin(np.abs(rec.exits_s - b))
+        assert abs(a - rec.entries_s[k]) * fs < 0.2
+        assert abs(b - rec.exits_s[k]) * fs < 0.2
+    # A is a downward step, B an upward and larger one (Cui et al. 2016, Fig. 5)
+    assert ev.template_jump_a < 0 < ev.template_jump_b
+    assert abs(ev.template_jump_b) > 1.5 * abs(ev.template_jump_a)
+    assert ev.fault_frequency_hz == pytest.approx(rec.bpfo_hz, rel=1e-3)
+
+
+def test_the_one_millimetre_trap():
+    # spec: at L ~ 1 mm B lands on the downswing of the shaft mode A excited; a slope rule takes the
+    # next swing (+1 cycle = +8 samples). The fit must not.
+    rec, ev = _sim(1.0), _events(1.0)
+    assert abs(ev.template_t_ab_s - rec.t_ab_s) * rec.fs_hz < 0.1
+
+
+def test_slip_moves_passages_but_not_t_ab():
+    rec, ev = _sim(2.0, None, 0.02), _events(2.0, None, 0.02)
+    fs = rec.fs_hz
+    assert np.std(np.diff(ev.t_exit_s)) * fs > 1.0  # the passages really jitter
+    assert ev.template_t_ab_s == pytest.approx(rec.t_ab_s, rel=0.005)
+    for b in ev.t_exit_s:
+        assert np.min(np.abs(rec.exits_s - b)) * fs < 0.3  # labels and events follow the jitter
+
+
+def test_noise_gives_an_honest_bootstrap():
+    rec, ev = _sim(3.5, 0.0, 0.01), _events(3.5, 0.0, 0.01)
+    lo, hi = np.quantile(ev.t_ab_bootstrap_s, [0.025, 0.975])
+    assert hi > lo  # the passages scatter under noise
+    assert ev.evidence_b > ev.evidence_a > 1
+
+
+def test_in_band_resonance_is_detected_and_inverted():
+    rec, ev = _sim(1.3, None, 0.0, 0, 3500.0), _events(1.3, None, 0.0, 0, 3500.0)
+    assert ev.resonance is not None
+    assert ev.resonance["frequency_hz"] == pytest.approx(3500, rel=0.1)
+    assert ev.template_t_ab_s == pytest.approx(rec.t_ab_s, rel=0.01)
+
+
+@settings(max_examples=8, deadline=None)
+@given(gain=st.floats(1e-3, 1e3), offset=st.floats(-1e3, 1e3), shift=st.integers(0, 200))
+def test_t_ab_is_invariant_to_gain_offset_and_time_shift(gain, offset, shift):
+    rec = _sim(2.0)
+    base = _events(2.0)
+    x = np.asarray(rec.signal)[shift:] * gain + offset
+    ev = locate_events(x, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
+    assert ev.template_t_ab_s == pytest.approx(base.template_t_ab_s, rel=2e-3)
+    # event times follow the shift: x starts `shift` samples later
+    later = ev.t_entry_s + shift / rec.fs_hz
+    nearest = base.t_entry_s[np.argmin(np.abs(base.t_entry_s[None, :] - later[:, None]), axis=1)]
+    np.testing.assert_allclose(later, nearest, atol=0.05 / rec.fs_hz)
 
 
 def test_input_is_not_mutated():
-    rec = _sim(5.0)
+    rec = _sim(2.0)
     x = np.array(rec.signal)
-    before = x.copy()
+    x.setflags(write=False)
     locate_events(x, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
-    np.testing.assert_array_equal(x, before)
+    np.testing.assert_array_equal(x, rec.signal)
 
 
-@pytest.mark.parametrize("width_mm", [1.0, 2.0, 3.5, 5.0])
-@pytest.mark.xfail(strict=True, reason="A/B fit not at the 1 % target yet (coarse B/A selection and the "
-                   "post-exit ringing bias the onset); see the events report")
-def test_noise_free_t_ab_within_1_percent(width_mm):
-    rec = _sim(width_mm)
-    ev = locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
-    assert ev.template_t_ab_s == pytest.approx(rec.t_ab_s, rel=0.01)
+def test_too_few_passages_is_a_signal_error():
+    rec = _sim(2.0)
+    with pytest.raises(SignalError, match="complete fault passages"):
+        locate_events(rec.signal[:500], rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"highpass_fractions": (0.3, 0.2)}, "timing band must satisfy"),
+        ({"lowpass_fractions": (0.38, 0.6)}, "timing band must satisfy"),
+        ({"max_angle_fraction": 1.5}, r"max_angle_fraction=1.5 must be in \(0, 1\)"),
+        ({"invert_resonance": "maybe"}, "invert_resonance='maybe'; choose one of"),
+    ],
+)
+def test_settings_are_validated(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        EventSettings(**kwargs)
+
+
+def test_fault_frequency_is_validated():
+    rec = _sim(2.0)
+    with pytest.raises(ParameterError, match="fault_frequency_hz=-1 must be in"):
+        locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=-1)

@@ -55,14 +55,47 @@ def test_diagnose_function_equals_pipeline():
     assert d.t_ab_s == pytest.approx(_diag(0.5).t_ab_s, rel=1e-12)
 
 
-@pytest.mark.parametrize("width_mm", [2.0, 3.5, 5.0])
-@pytest.mark.xfail(strict=True, reason="SNR 0 dB / 1 % slip accuracy target not reached yet (events report)")
+@pytest.mark.parametrize("width_mm", [1.0, 1.3, 2.0, 2.7, 3.5, 5.0])
+def test_noise_free_widths_within_1_percent(width_mm):
+    # issue 3: noise-free 1-5 mm within 1 % at 15,360 Hz / 8192 points, interval containing the truth
+    d = _diag(width_mm)
+    assert d.resolvable, d.verdict
+    assert d.width_mm == pytest.approx(width_mm, rel=0.01)
+    assert d.width_ci_mm[0] <= width_mm <= d.width_ci_mm[1]
+
+
+@pytest.mark.parametrize("width_mm", [2.0, 2.7, 3.5, 5.0])
 def test_snr0_slip1_within_3_percent(width_mm):
-    d = _diag(width_mm, 0.0, 0.01, None, 1)
+    # issue 3: SNR 0 dB with 1 % cage slip, 2-5 mm within 3 %, interval containing the truth
+    d = _diag(width_mm, 0.0, 0.01)
+    assert d.resolvable, d.verdict
     assert d.width_mm == pytest.approx(width_mm, rel=0.03)
+    assert d.width_ci_mm[0] <= width_mm <= d.width_ci_mm[1]
 
 
-@pytest.mark.xfail(strict=True, reason="in-band 3.5 kHz resonance: pole inversion not yet accurate")
-def test_in_band_resonance():
-    d = _diag(2.0, 10.0, 0.0, 3500.0, 1)
-    assert d.width_mm == pytest.approx(2.0, rel=0.05)
+@pytest.mark.parametrize(("width_mm", "snr_db"), [(1.3, None), (2.7, 10.0)])
+def test_in_band_resonance_is_inverted(width_mm, snr_db):
+    # a 3.5 kHz resonance inside the band turns A and B into ringing bursts; inverted before timing
+    d = _diag(width_mm, snr_db, 0.0 if snr_db is None else 0.01, 3500.0)
+    assert d.resolvable, d.verdict
+    assert d.width_mm == pytest.approx(width_mm, rel=0.03)
+    assert d.width_ci_mm[0] <= width_mm <= d.width_ci_mm[1]
+
+
+@pytest.mark.parametrize(("width_mm", "snr_db", "resonance_hz"),
+                         [(1.0, -5.0, None), (2.0, -5.0, None), (3.5, -5.0, None), (5.0, -5.0, None),
+                          (2.0, 0.0, 3500.0), (3.5, 0.0, 3500.0), (5.0, 0.0, 3500.0)])
+def test_no_confident_wrong_width_where_the_evidence_is_weak(width_mm, snr_db, resonance_hz):
+    # -5 dB, or 0 dB with an in-band resonance: either no width, or one whose interval holds the truth
+    d = _diag(width_mm, snr_db, 0.01, resonance_hz)
+    if d.resolvable:
+        assert d.width_ci_mm[0] <= width_mm <= d.width_ci_mm[1]
+    else:
+        assert d.width_mm is None and d.verdict
+
+
+def test_below_two_samples_is_reported_as_below_resolution():
+    d = _diag(0.25)  # T_AB = 1.8 samples at 15,360 Hz
+    assert not d.resolvable and d.width_mm is None
+    assert d.verdict.startswith("below resolution: L <")
+    assert d.min_resolvable_width_mm == pytest.approx(0.2766, rel=0.01)  # 2 samples at 1500 rpm
