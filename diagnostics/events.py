@@ -706,6 +706,33 @@ class EventAnalysis:
         }
 
 
+def _other_pulse_groups(y, origin, period, t_a, t_b, *, rel_height=0.25, after_b=25.0):
+    """Pulse groups elsewhere in the fault period than this passage's A and B.
+
+    The timing signal's energy is folded at the period (circularly, so a second defect near the ends of
+    the passage window is not missed), and peaks outside ``[A − 8, B + after_b]`` reaching
+    ``rel_height`` of the exit pulse's energy are counted.
+    """
+    n_bins = max(round(period), 8)
+    phase = np.mod(np.arange(y.size) - origin, period)
+    bins = np.minimum((phase / period * n_bins).astype(int), n_bins - 1)
+    counts = np.bincount(bins, minlength=n_bins)
+    folded = np.bincount(bins, weights=y * y, minlength=n_bins) / np.maximum(counts, 1)
+    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(5) / 5, mode="valid")
+    centre = np.arange(n_bins) * period / n_bins
+    guard = (centre > t_a - 8) & (centre < t_b + after_b)
+    if not guard.any():
+        return 0
+    # above the noise floor (the median bin) by a share of the exit pulse, and beyond what averaging
+    # ~N noise samples per bin leaves as fluctuation (chi-square: relative sd sqrt(2/N), 5 sd)
+    floor = float(np.median(folded))
+    per_bin = max(float(np.median(counts)), 1.0)
+    level = max(floor + rel_height * (folded[guard].max() - floor), floor * (1 + 5 * np.sqrt(2 / per_bin)))
+    peaks, _ = signal.find_peaks(np.r_[folded, folded[:1]], height=level, distance=6)
+    peaks = peaks[peaks < n_bins]
+    return int(np.sum(~guard[peaks]))
+
+
 def _robust_period(index, position, period):
     """Slope of position on passage index (iteratively down-weighting slip outliers)."""
     k = np.asarray(index, float)
@@ -751,7 +778,26 @@ def locate_events(x, fs, *, fault_frequency_hz: float, settings: EventSettings |
         raise ParameterError(f"fault_frequency_hz={fault_frequency_hz!r} must be in (0, fs/4 = {fs / 4:g})")
     notes = []
     period = fs / fault_frequency_hz
-    raw = x - x.mean()
+    # work at unit peak (every statistic here is scale-free; subnormal or huge records stay finite)
+    scale = float(np.max(np.abs(x - x.mean())))
+    if not scale > 0:
+        raise SignalError("the record is constant: no entry/exit events")
+    raw = (x - x.mean()) / scale
+    error = None
+    return _rescale(_locate(raw, fs, period, settings, notes), scale)
+
+
+def _rescale(ev, scale):
+    """Back to record units: the amplitude-bearing fields of an :class:`EventAnalysis`."""
+    return dataclasses.replace(
+        ev, jump_a=ev.jump_a * scale, jump_b=ev.jump_b * scale, template_jump_a=ev.template_jump_a * scale,
+        template_jump_b=ev.template_jump_b * scale, template=ev.template * scale,
+        template_raw=ev.template_raw * scale, timing=ev.timing * scale, noise_rms=ev.noise_rms * scale,
+    )
+
+
+def _locate(raw, fs, period, settings, notes):
+    """The two readings (resonance inverted or not) of a unit-peak record; see :func:`locate_events`."""
     error = None
 
     plain = None
@@ -948,13 +994,9 @@ def _analyse(source, fs, period, settings, resonance, notes):
         notes.append(f"passage spacing {period_fit:.2f} samples differs from the fault period {period:.2f}")
         period_fit = period
 
-    # other strong pulses in the passage, away from A and B
-    clean = template - _pair_design(pulse, n, t_a, t_b) @ coef
-    guard = (n > t_a - 6) & (n < t_b + 6)
-    peaks, _ = signal.find_peaks(np.abs(clean), height=max(6 * noise_rms, 0.35 * abs(amp_a)), distance=8)
-    secondary = int(np.sum(~guard[peaks])) if peaks.size else 0
+    secondary = _other_pulse_groups(y, anchors[0] - pre, period, t_a, t_b)
     if secondary:
-        notes.append(f"{secondary} other strong pulse(s) in the averaged passage")
+        notes.append(f"{secondary} other strong pulse group(s) in every fault period (a second defect?)")
 
     return EventAnalysis(
         t_entry_s=(start + t_a_i) / fs,

@@ -10,6 +10,8 @@ from __future__ import annotations
 import logging
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from diagnostics.events import EventSettings, locate_events
 from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
@@ -55,10 +57,30 @@ class DiagnosisPipeline:
     def __init__(self, config: DiagnosisConfig | None = None):
         self.config = DiagnosisConfig() if config is None else config
 
-    def run(self, x, fs_hz, *, shaft_speed_hz, bearing, file=None, warn: bool = True) -> Diagnosis:
+    def run(self, x, fs_hz, *, shaft_speed_hz, bearing, file=None, warn: bool = True,
+            scale_known: bool = True) -> Diagnosis:
+        """Diagnose one record.
+
+        Parameters
+        ----------
+        x : (n,) array
+            The record (acceleration, any units).
+        fs_hz : float
+            Sampling rate, Hz.
+        shaft_speed_hz : float
+            Shaft speed, Hz.
+        bearing : str, BearingGeometry or path
+        file : str, optional
+            Name carried into the result.
+        warn : bool
+            Issue warnings (clipping, ...) as well as recording them.
+        scale_known : bool
+            False for integer converter counts without a scale (timing still works; said in the notes).
+        """
         c = self.config
         stages: dict = {}
-        vr = validate_record(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing, warn=warn)
+        vr = validate_record(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing, warn=warn,
+                             scale_known=scale_known)
         stages["validation"] = vr
         fs = vr.fs_hz
         ff = vr.fault_frequencies_hz
@@ -101,13 +123,27 @@ class DiagnosisPipeline:
             ev = locate_events(sig, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
         except SignalError as exc:
             notes.append(f"entry/exit events could not be fitted: {exc}")
-            return Diagnosis(**common, **empty, verdict="outer-race fault; entry/exit not resolved",
+            verdict = "outer-race fault; entry/exit not resolved"
+            if np.asarray(vr.clipped, bool).any():
+                verdict += " (clipped record: A/B timing near clipped samples is unreliable)"
+            return Diagnosis(**common, **empty, verdict=verdict,
                              notes=tuple(notes), warnings=tuple(warnings), stages=stages)
         stages["events"] = ev
         notes += list(ev.notes)
+        unreliable = []
+        clipped = np.asarray(vr.clipped, bool)
+        if clipped.any():
+            # events within a few samples of a flat top cannot be timed
+            idx = np.flatnonzero(clipped)
+            ev_idx = np.round(np.r_[ev.t_entry_s, ev.t_exit_s] * fs).astype(int)
+            near = np.abs(idx[None, :] - ev_idx[:, None]).min(axis=1) <= 3
+            if near.any() or clipped.mean() > 0.01:
+                unreliable.append(f"clipped record ({100 * clipped.mean():.1f} % of samples in flat tops, "
+                                  f"{int(near.sum())} of {ev_idx.size} entry/exit events next to one): "
+                                  "A/B timing near clipped samples is unreliable")
         w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
                            min_samples=c.min_samples, model_floor_samples=c.model_floor_samples,
-                           min_evidence=c.min_evidence)
+                           min_evidence=c.min_evidence, unreliable=tuple(unreliable))
         stages["width"] = w
         if ev.secondary_events:
             warnings.append("more than one step group per passage: two defects? no width reported")
@@ -127,6 +163,11 @@ class DiagnosisPipeline:
         )
 
 
-def diagnose(x, fs_hz, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None) -> Diagnosis:
-    """Diagnose one record: fault type, fault frequency and (outer race) the spall width."""
-    return DiagnosisPipeline(config).run(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing)
+def diagnose(x, fs_hz, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None,
+             scale_known: bool = True) -> Diagnosis:
+    """Diagnose one record: fault type, fault frequency and (outer race) the spall width.
+
+    See :meth:`DiagnosisPipeline.run` for the parameters.
+    """
+    return DiagnosisPipeline(config).run(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing,
+                                         scale_known=scale_known)

@@ -121,6 +121,7 @@ class Diagnosis:
         if self.verdict:
             lines.append(f"  {self.verdict}")
         lines += [f"  warning: {w}" for w in self.warnings]
+        lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
 

@@ -79,6 +79,7 @@ def estimate_width(
     model_floor_relative: float = 0.002,
     min_evidence: tuple[float, float] = (2.0, 6.0),
     max_relative_interval: float = 0.3,
+    unreliable: tuple[str, ...] = (),
 ) -> WidthEstimate:
     """Combine the passages of an :class:`~diagnostics.events.EventAnalysis` into a width.
 
@@ -104,6 +105,9 @@ def estimate_width(
         calibrated on simulations at 0 and −5 dB, where below these values the events were wrong.
     max_relative_interval : float
         Widest interval, relative to T_AB, for a width.
+    unreliable : tuple of str
+        Reasons from outside the event fit why its timing cannot be trusted (e.g. clipping next to the
+        events). Any of them withholds the width *and* any bound on it.
     """
     g = get_bearing(bearing)
     fs = events.fs_hz
@@ -156,8 +160,11 @@ def estimate_width(
                        "unexplained")
     if events.secondary_events:
         reasons.append("other strong steps in each passage (a second defect?)")
-    resolvable = not reasons
-    if resolvable:
+    resolvable = not reasons and not unreliable
+    if unreliable:
+        w, wci = None, None
+        verdict = "no width: " + "; ".join([*unreliable, *reasons])
+    elif resolvable:
         w, wci = raw_width, (width(ci[0]), width(ci[1]))
         verdict = f"width {w * 1e3:.3f} mm (95 % interval {wci[0] * 1e3:.3f}–{wci[1] * 1e3:.3f} mm)"
     else:

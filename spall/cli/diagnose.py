@@ -87,19 +87,31 @@ def _one(path, args, pipeline):
         shaft_speed_hz=rec.shaft_speed_hz,
         bearing=rec.bearing,
         file=str(path),
+        scale_known=bool(rec.scale_known or rec.full_scale is not None),
     ), rec
 
 
 def _write(diag, rec, out_dir: Path, *, force: bool):
-    from spall.fileio import atomic_path, check_writable, write_text_atomic
-    from spall.plots.diagnosis import save_figures
+    """Write the JSON and the figures of one file as a set: all of them, or none."""
+    from spall import fileio
+    from spall.plots.diagnosis import render_figures
 
     stem = Path(diag.file).stem
     outs = _outputs(out_dir, stem)
     for p in outs.values():
-        check_writable(p, force=force)
-    save_figures(diag, rec.signal, outs, atomic_path=atomic_path)
-    write_text_atomic(outs["json"], json.dumps(diag.to_dict(), indent=2) + "\n")
+        fileio.check_writable(p, force=force)
+    payload = {"json": (json.dumps(diag.to_dict(), indent=2) + "\n").encode()}
+    payload.update(render_figures(diag, rec.signal))  # rendered in memory before anything is written
+    written = []
+    try:
+        for key, data in payload.items():
+            with fileio.atomic_path(outs[key]) as tmp:
+                tmp.write_bytes(data)
+            written.append(outs[key])
+    except BaseException:
+        for p in written:
+            p.unlink(missing_ok=True)
+        raise
 
 
 def run(args) -> int:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["envelope_figure", "kurtogram_figure", "passage_figure", "save_figures", "t_ab_figure"]
+__all__ = ["envelope_figure", "kurtogram_figure", "passage_figure", "render_figures", "t_ab_figure"]
 
 
 def passage_figure(diag, x) -> Figure:
@@ -83,10 +83,15 @@ def t_ab_figure(diag) -> Figure:
     return fig
 
 
-def save_figures(diag, x, paths: dict, *, atomic_path) -> None:
-    """Write the four figures to ``paths['passage'|'envelope'|'kurtogram'|'t_ab']`` atomically."""
+def render_figures(diag, x, *, dpi: int = 90) -> dict[str, bytes]:
+    """The four figures as PNG bytes: ``{'passage'|'envelope'|'kurtogram'|'t_ab': png}``."""
+    import io
+
     figs = {"passage": passage_figure(diag, x), "envelope": envelope_figure(diag, x),
             "kurtogram": kurtogram_figure(diag), "t_ab": t_ab_figure(diag)}
+    out = {}
     for key, fig in figs.items():
-        with atomic_path(paths[key]) as tmp, open(tmp, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=90)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+        out[key] = buf.getvalue()
+    return out
