@@ -57,7 +57,8 @@ def _summary(rows, label):
     unres = 100 * (n - len(errs)) / max(n, 1)
     if errs:
         print(
-            f"{label:<44} n={n:3d}  median|err| {np.median(errs):6.2f} %  p90 {np.percentile(errs, 90):6.2f} %"
+            f"{label:<44} n={n:3d}  median|err| {np.median(errs):6.2f} %  "
+            f"p90 {np.percentile(errs, 90):6.2f} %"
             f"  coverage {100 * np.mean(cov):5.1f} %  unresolvable {unres:5.1f} %"
         )
     else:

@@ -783,7 +783,6 @@ def locate_events(x, fs, *, fault_frequency_hz: float, settings: EventSettings |
     if not scale > 0:
         raise SignalError("the record is constant: no entry/exit events")
     raw = (x - x.mean()) / scale
-    error = None
     return _rescale(_locate(raw, fs, period, settings, notes), scale)
 
 

@@ -130,6 +130,7 @@ def test_noise_gives_an_honest_bootstrap():
     rec, ev = _sim(3.5, 0.0, 0.01), _events(3.5, 0.0, 0.01)
     lo, hi = np.quantile(ev.t_ab_bootstrap_s, [0.025, 0.975])
     assert hi > lo  # the passages scatter under noise
+    assert lo - 0.1 / rec.fs_hz <= rec.t_ab_s <= hi + 0.1 / rec.fs_hz
     assert ev.evidence_b > ev.evidence_a > 1
 
 
