@@ -706,7 +706,7 @@ class EventAnalysis:
         }
 
 
-def _other_pulse_groups(y, origin, period, t_a, t_b, *, rel_height=0.25, after_b=25.0):
+def _other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25):
     """Pulse groups elsewhere in the fault period than this passage's A and B.
 
     The timing signal's energy is folded at the period (circularly, so a second defect near the ends of
@@ -993,7 +993,8 @@ def _analyse(source, fs, period, settings, resonance, notes):
         notes.append(f"passage spacing {period_fit:.2f} samples differs from the fault period {period:.2f}")
         period_fit = period
 
-    secondary = _other_pulse_groups(y, anchors[0] - pre, period, t_a, t_b)
+    # B's own ringing is no second defect: guard 1.6 ms after it (25 samples at 15,360 Hz)
+    secondary = _other_pulse_groups(y, anchors[0] - pre, period, t_a, t_b, after_b=max(25.0, 1.6e-3 * fs))
     if secondary:
         notes.append(f"{secondary} other strong pulse group(s) in every fault period (a second defect?)")
 

@@ -241,6 +241,26 @@ def detect_passages(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int =
 TABLE2_WIDTHS_MM = (0.2, 0.4, 0.5, 2.0, 3.5, 5.0)
 
 
+def raw_passages(width_mm, *, shaft_speed_hz, fs_hz=983040.0, duration_s=0.018, bearing="6307"):
+    """Simulate the raw (no anti-alias filter) noise-free yb'' of one width and find A, B and C in it.
+
+    Returns
+    -------
+    (SimulatedRecord, PassageTiming)
+    """
+    from simulator.model import simulate_record
+
+    rec = simulate_record(
+        width_mm * 1e-3,
+        shaft_speed_hz=shaft_speed_hz,
+        bearing=bearing,
+        fs_hz=fs_hz,
+        oversample=1,
+        n_samples=round(duration_s * fs_hz),
+    )
+    return rec, detect_passages(rec.clean_signal, fs_hz)
+
+
 def reproduce_table2(
     widths_mm=TABLE2_WIDTHS_MM,
     *,
@@ -263,21 +283,13 @@ def reproduce_table2(
         ``ab_max_error_pct`` (worst passage).
     """
     from simulator.bearing import get_bearing
-    from simulator.model import simulate_record
 
     g = get_bearing(bearing)
     wc = float(g.cage_speed_rad_s(shaft_speed_hz))
     rows = []
     for width_mm in widths_mm:
-        rec = simulate_record(
-            width_mm * 1e-3,
-            shaft_speed_hz=shaft_speed_hz,
-            bearing=g,
-            fs_hz=fs_hz,
-            oversample=1,
-            n_samples=round(duration_s * fs_hz),
-        )
-        found = detect_passages(rec.clean_signal, fs_hz)
+        rec, found = raw_passages(width_mm, shaft_speed_hz=shaft_speed_hz, fs_hz=fs_hz,
+                                  duration_s=duration_s, bearing=g)
         if found.entries_s.size == 0:
             raise SignalError(f"no complete passage found for L = {width_mm} mm; lengthen duration_s")
         ab = float(np.mean(found.t_ab_s))

@@ -168,8 +168,7 @@ def reproduce_table2(
         ``{"elapsed_s": float, "records": {width_mm: (SimulatedRecord, PassageTiming)}}`` (records
         only with ``keep_signals``).
     """
-    from simulator import simulate_record
-    from simulator.verify import detect_passages
+    from simulator.verify import raw_passages
 
     t0 = time.perf_counter()
     g = get_bearing(bearing)
@@ -180,11 +179,7 @@ def reproduce_table2(
     rows, records = [], {}
     for w in widths:
         width_m = w * 1e-3
-        rec = simulate_record(
-            width_m, shaft_speed_hz=shaft_hz, bearing=g, fs_hz=fs_hz, oversample=1,
-            n_samples=round(duration_s * fs_hz),
-        )
-        timing = detect_passages(rec.clean_signal, fs_hz)
+        rec, timing = raw_passages(w, shaft_speed_hz=shaft_hz, fs_hz=fs_hz, duration_s=duration_s, bearing=g)
         exact = float(rec.t_ab_s)
         small = 2.0 * width_m / g.outer_race_diameter_m / wc
         ab = timing.t_ab_s
