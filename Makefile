@@ -14,9 +14,9 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/spall simulate --width-mm 2 --snr-db 10 --slip 0.01 --seed 0 --out reports/demo/rig_2mm.csv --plot --force
-	$(BIN)/spall diagnose reports/demo/rig_2mm.csv
+	$(BIN)/spall diagnose reports/demo/rig_2mm.csv --out reports/demo/diagnosis --force
 	$(BIN)/spall report --quick --out reports/latest
-	@echo "demo record in reports/demo/; comparison report in reports/latest/report.html"
+	@echo "demo record and its diagnosis in reports/demo/; comparison report in reports/latest/report.html"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -26,6 +26,8 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_simulator.py
+	$(BIN)/python bench/bench_diagnostics.py
+	$(BIN)/python bench/bench_generate.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

@@ -46,7 +46,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy import fft as sfft
-from scipy import optimize, signal
+from scipy import signal
 
 from diagnostics._checks import as_signal, check_fs
 from spall.errors import ParameterError, SignalError
@@ -473,7 +473,8 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8):
 
 
 def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
-    """Joint least-squares onsets of the two pulses near (t_a0, t_b0) by variable projection.
+    """Joint least-squares onsets of the two pulses near (t_a0, t_b0) (Gauss–Newton; the amplitudes
+    are linear and solved at every step, i.e. variable projection).
 
     Returns ``t_a, t_b, amplitudes, (lo, hi)`` with the window used; the start values come back when
     the optimum moves more than ``max_move`` samples (a sign the fit left the events).
@@ -483,15 +484,7 @@ def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
     hi = min(template.size, int(t_b0 + margin) + 1)
     nn, yy = n[lo:hi], template[lo:hi]
 
-    def rss(q):
-        return _pair_rss(yy, nn, pulse, q[0], q[1])[0]
-
-    res = optimize.minimize(
-        rss, [t_a0, t_b0], method="Nelder-Mead",
-        options={"xatol": 1e-4, "fatol": 1e-14 * float(yy @ yy + 1e-300),
-                 "initial_simplex": [[t_a0, t_b0], [t_a0 + 0.3, t_b0], [t_a0, t_b0 + 0.3]]},
-    )
-    t_a, t_b = (float(v) for v in res.x)
+    t_a, t_b = _gauss_newton(yy, nn, pulse, float(t_a0), float(t_b0), n_iter=8)
     if abs(t_a - t_a0) > max_move or abs(t_b - t_b0) > max_move or t_b <= t_a:
         t_a, t_b = float(t_a0), float(t_b0)
     _, coef = _pair_rss(yy, nn, pulse, t_a, t_b)

@@ -504,7 +504,8 @@ def select_band(
     top = float(scores[order[0]])
     if top <= threshold_score:
         best = int(np.argmax(kg.band_kurtosis))
-        log.warning(
+        # a decision, not a problem: the selection's ``method`` records it for the report
+        log.info(
             "no band shows a significant fault comb (best score %.1f <= %.1f); using the kurtogram "
             "maximum %s Hz",
             top,
