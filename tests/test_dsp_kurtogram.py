@@ -85,7 +85,8 @@ def test_select_band_without_fault_frequencies_reports_max_kurtosis():
 
 def test_select_band_on_noise_falls_back_honestly(caplog):
     x = np.random.default_rng(5).standard_normal(N)
-    sel = select_band(x, FS, fault_frequencies_hz=FF, threshold_score=6.0)
+    with caplog.at_level("INFO", logger="diagnostics.kurtogram"):
+        sel = select_band(x, FS, fault_frequencies_hz=FF, threshold_score=6.0)
     assert sel.method == "max_kurtosis_fallback"
     assert sel.band_hz == sel.kurtogram.best_band_hz
     assert "no band shows a significant fault comb" in caplog.text
