@@ -485,6 +485,17 @@ def identify_fault(
             )
         harmonics[k] = tuple(lines)
     best = max(scores, key=scores.get)
+    strong = [k for k in scores if scores[k] > threshold_score]
+    if len(strong) > 1:
+        # several combs are significant (a strong comb's lines fall in another's slip windows, and
+        # p-values saturate on clean records): the fault is the comb whose harmonics are strong
+        # *throughout* — the summed log peak-to-background ratio, which does not saturate
+        def strength(k):
+            r = results[k]
+            ratios = np.asarray(r["ratio"], float)[np.asarray(r["available"], bool)]
+            return float(np.sum(np.log(np.maximum(ratios, 1.0))))
+
+        best = max(strong, key=strength)
     common = {
         "scores": scores,
         "threshold_score": float(threshold_score),
