@@ -489,11 +489,12 @@ def identify_fault(
     if len(strong) > 1:
         # several combs are significant (a strong comb's lines fall in another's slip windows, and
         # p-values saturate on clean records): the fault is the comb whose harmonics are strong
-        # *throughout* — the summed log peak-to-background ratio, which does not saturate
+        # *throughout* — the mean log peak-to-background ratio over its usable harmonics, which does
+        # not saturate (harmonics set aside, e.g. on shaft lines, count neither way)
         def strength(k):
             r = results[k]
             ratios = np.asarray(r["ratio"], float)[np.asarray(r["available"], bool)]
-            return float(np.sum(np.log(np.maximum(ratios, 1.0))))
+            return float(np.mean(np.log(np.maximum(ratios, 1.0)))) if ratios.size else 0.0
 
         best = max(strong, key=strength)
     common = {

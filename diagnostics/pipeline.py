@@ -158,6 +158,7 @@ class DiagnosisPipeline:
             width_mm=None if w.width_m is None else w.width_m * 1e3,
             width_ci_mm=None if w.width_ci_m is None else (w.width_ci_m[0] * 1e3, w.width_ci_m[1] * 1e3),
             resolvable=w.resolvable, min_resolvable_width_mm=w.min_resolvable_width_m * 1e3,
+            width_upper_bound_mm=None if w.width_bound_m is None else w.width_bound_m * 1e3,
             passages=passages, verdict=w.verdict, notes=tuple(notes), warnings=tuple(warnings),
             stages=stages,
         )

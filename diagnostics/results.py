@@ -60,6 +60,7 @@ class Diagnosis:
     resolvable: bool
     min_resolvable_width_mm: float | None
     passages: tuple[Passage, ...] = ()
+    width_upper_bound_mm: float | None = None
     verdict: str = ""
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
@@ -87,6 +88,7 @@ class Diagnosis:
             else [float(b) for b in self.width_ci_mm],
             "resolvable": bool(self.resolvable),
             "min_resolvable_width_mm": _f(self.min_resolvable_width_mm),
+            "width_upper_bound_mm": _f(self.width_upper_bound_mm),
             "passages": [{"t_entry_s": p.t_entry_s, "t_exit_s": p.t_exit_s} for p in self.passages],
             "verdict": self.verdict,
             "notes": list(self.notes),

@@ -58,6 +58,7 @@ class WidthEstimate:
     inliers: np.ndarray
     verdict: str
     reasons: tuple[str, ...] = field(default=())
+    width_bound_m: float | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -129,51 +130,57 @@ def estimate_width(
     raw_width = width(t_ab)
     min_width = width(min_samples / fs)
     t_samples = t_ab * fs
-    reasons = []
+    # reasons of two kinds: the record does not separate A from B (a resolution verdict is honest),
+    # or the model does not hold / the timing is compromised (no statement about the width at all)
+    separation, inadequate = [], list(unreliable)
     if t_samples < min_samples:
-        reasons.append(f"T_AB = {t_samples:.2f} samples is below the {min_samples:g}-sample floor")
+        separation.append(f"T_AB = {t_samples:.2f} samples is below the {min_samples:g}-sample floor")
     if ci[0] * fs < 1.0:
-        reasons.append(f"the interval reaches {ci[0] * fs:.2f} samples: A and B are not separated")
+        separation.append(f"the interval reaches {ci[0] * fs:.2f} samples: A and B are not separated")
     if events.evidence_a < min_evidence[0] or events.evidence_b < min_evidence[1]:
-        reasons.append(
+        separation.append(
             f"weak steps (evidence {events.evidence_a:.1f} at A, {events.evidence_b:.1f} at B; "
             f"need {min_evidence[0]:g} and {min_evidence[1]:g})"
         )
     if abs(events.onset_offset_samples) > 1.5:
-        reasons.append(
+        separation.append(
             f"the fitted entry lies {events.onset_offset_samples:+.1f} samples from the broadband "
             "onset of the passage"
         )
     if abs(events.template_jump_b) < 0.8 * abs(events.template_jump_a):
-        reasons.append("the exit step is not larger than the entry step")
+        separation.append("the exit step is not larger than the entry step")
     if (ci[1] - ci[0]) > max_relative_interval * max(t_ab, 1e-300):
-        reasons.append(f"the interval is wider than {100 * max_relative_interval:.0f} % of the estimate")
+        separation.append(f"the interval is wider than {100 * max_relative_interval:.0f} % of the estimate")
     if keep.mean() < 0.6:
-        reasons.append(f"only {100 * keep.mean():.0f} % of the passages agree")
+        inadequate.append(f"only {100 * keep.mean():.0f} % of the passages agree")
     cand = events.resonance_candidate
     if (cand is not None and events.alternative_t_ab_s is not None and cand["q"] >= 7 and cand["ratio"] >= 8
             and abs(events.alternative_t_ab_s - t_ab) * fs > max(0.5, 0.03 * t_samples)):
-        reasons.append(f"the events depend on inverting the resonance at {cand['frequency_hz']:.0f} Hz "
-                       f"(T_AB {t_samples:.2f} vs {events.alternative_t_ab_s * fs:.2f} samples)")
+        inadequate.append(f"the events depend on inverting the resonance at {cand['frequency_hz']:.0f} Hz "
+                          f"(T_AB {t_samples:.2f} vs {events.alternative_t_ab_s * fs:.2f} samples)")
     if events.fit_residual > 0.03:
-        reasons.append(f"the two-step model leaves {100 * events.fit_residual:.0f} % of the passage "
-                       "unexplained")
+        inadequate.append(f"the two-step model leaves {100 * events.fit_residual:.0f} % of the passage "
+                          "unexplained")
     if events.secondary_events:
-        reasons.append("other strong steps in each passage (a second defect?)")
-    resolvable = not reasons and not unreliable
-    if unreliable:
-        w, wci = None, None
-        verdict = "no width: " + "; ".join([*unreliable, *reasons])
-    elif resolvable:
+        inadequate.append("other strong steps in each passage (a second defect?)")
+    reasons = separation + inadequate
+    resolvable = not reasons
+    bound = None
+    w, wci = None, None
+    if resolvable:
         w, wci = raw_width, (width(ci[0]), width(ci[1]))
         verdict = f"width {w * 1e3:.3f} mm (95 % interval {wci[0] * 1e3:.3f}–{wci[1] * 1e3:.3f} mm)"
+    elif inadequate:
+        verdict = "no width: " + "; ".join(reasons)
+    elif t_samples < 2 * min_samples and events.evidence_b >= min_evidence[1]:
+        # a clear exit and an interval of at most a few samples: the spall is narrower than this
+        bound = max(min_width, width(ci[1]))
+        verdict = f"below resolution: L < {bound * 1e3:.2f} mm (" + "; ".join(reasons) + ")"
     else:
-        w, wci = None, None
-        if t_samples < 2 * min_samples:
-            bound = max(min_width, width(ci[1]))
-            verdict = f"below resolution: L < {bound * 1e3:.2f} mm (" + "; ".join(reasons) + ")"
-        else:
-            verdict = "no width: A and B are not separable with confidence (" + "; ".join(reasons) + ")"
+        verdict = (
+            "below resolution: entry and exit not separable (" + "; ".join(reasons) + "); the "
+            f"smallest width this record could resolve is {min_width * 1e3:.2f} mm"
+        )
     return WidthEstimate(
         t_ab_s=t_ab,
         t_ab_ci_s=(float(ci[0]), float(ci[1])),
@@ -189,6 +196,7 @@ def estimate_width(
         inliers=keep,
         verdict=verdict,
         reasons=tuple(reasons),
+        width_bound_m=bound,
     )
 
 

@@ -903,7 +903,7 @@ def run_real_benchmark(
         if entry["width_mm_nominal"] and math.isfinite(width):
             entry["width_error_pct"] = 100 * (width - entry["width_mm_nominal"]) / entry["width_mm_nominal"]
         if fault == "outer_race" and not math.isfinite(width):
-            entry["verdict"] = f"outer race, below resolution: L < {_f(dd.get('min_resolvable_width_mm'))} mm"
+            entry["verdict"] = f"outer race, {dd.get('verdict', 'no width')}"
         elif fault == "outer_race":
             entry["verdict"] = f"outer race, L = {width:.3g} mm"
         elif entry["status"] != "ok":

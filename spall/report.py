@@ -521,6 +521,7 @@ def _table3_row(m: dict, d: dict, *, fs_hz: float) -> dict:
         "width_ci_mm": d.get("width_ci_mm"),
         "width_error_pct": None if width is None else 100.0 * (width - width_mm) / width_mm,
         "min_resolvable_width_mm": d.get("min_resolvable_width_mm"),
+        "width_upper_bound_mm": d.get("width_upper_bound_mm"),
         "paper": paper,
     }
     if paper.get("simulation_s") is not None:
@@ -554,8 +555,8 @@ def _ours_table3_block(rows: list[dict]) -> Table:
             fmt_s(r["t_ab_s"]), _fmt_interval(r["t_ab_ci_s"], fmt_s), fmt_pct(r["t_ab_error_pct"], digits=2),
             fmt_pct(r["t_ab_error_samples"], digits=2),
             fmt_num(r["width_est_mm"], digits=3) if r["width_est_mm"] is not None
-            else (f"< {fmt_num(r['min_resolvable_width_mm'], digits=2)} (below resolution)"
-                  if r["min_resolvable_width_mm"] is not None else "—"),
+            else (f"< {fmt_num(r['width_upper_bound_mm'], digits=2)} (below resolution)"
+                  if r.get("width_upper_bound_mm") is not None else "— (not separable)"),
             _fmt_interval(r["width_ci_mm"], lambda v: fmt_num(v, digits=3)),
             fmt_pct(r["width_error_pct"], digits=2),
         ))
