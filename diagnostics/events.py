@@ -444,15 +444,18 @@ def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
     return best
 
 
-def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8):
+def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
     """Coarse onset of a band-limited step of the given sign.
 
     Over a short window reaching mostly before the onset (where the passage is still quiet), compare
     "linear background" with "linear background + step at t" by the share of the window's variance the
     step explains. Ringing later in the passage can look like a step over a few samples, but the entry
-    is the *first* place where one appears: the earliest local maximum within ``keep`` of the best share.
+    is the *first* place where one appears: the earliest local maximum within ``keep`` of the best share
+    — among steps at least ``min_height`` of the largest well-explained one (the share is scale-free, so
+    a small noise dip in a quiet stretch must not pass for the entry).
     """
     shares = np.zeros(len(grid))
+    heights = np.zeros(len(grid))
     for i, t in enumerate(grid):
         m = (n > t - before) & (n < t + after)
         if m.sum() < 5:
@@ -465,10 +468,16 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8):
         r1 = y[m] - full @ c1
         if np.sign(c1[2]) == sign:
             shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+            heights[i] = abs(c1[2])
     if not shares.any():
         return None, 0.0
+    good = shares >= 0.5 * shares.max()
+    tall = heights >= min_height * heights[good].max()
     padded = np.r_[-1.0, shares, -1.0]
-    peaks = np.flatnonzero((shares >= padded[:-2]) & (shares >= padded[2:]) & (shares >= keep * shares.max()))
+    local = (shares >= padded[:-2]) & (shares >= padded[2:])
+    peaks = np.flatnonzero(local & tall & (shares >= keep * shares[tall].max()))
+    if peaks.size == 0:
+        peaks = np.flatnonzero(tall)
     return float(grid[peaks[0]]), float(shares[peaks[0]])
 
 
@@ -895,7 +904,9 @@ def _analyse(source, fs, period, settings, resonance, notes):
     activity = signal.sosfiltfilt(signal.butter(2, 0.03, "highpass", output="sos"), template_raw)
     cp = lo + _change_point(activity[lo:int(t_b0)])
     # coarse entry: the downward band-limited step in the averaged record where activity starts
-    onset_grid = np.arange(max(lo, cp - 8.0), min(t_b0 - 0.75, cp + 8.0) + 1e-9, 0.25)
+    # around where the activity starts, and right before B (for a small spall A sits there)
+    onset_grid = np.union1d(np.arange(max(lo, cp - 8.0), min(t_b0 - 0.75, cp + 8.0) + 1e-9, 0.25),
+                            np.arange(max(lo, t_b0 - 6.0), t_b0 - 0.75 + 1e-9, 0.25))
     t_on, onset_share = _onset_scan(template_raw, n, step, onset_grid, sign=-np.sign(amp_b))
     if t_on is None:
         t_on = float(cp)
