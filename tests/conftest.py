@@ -7,8 +7,14 @@ from pathlib import Path
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+# Property tests are reproducible: the same examples on every machine and every run (a failure seen
+# once is seen again); individual tests still set their own max_examples.
+settings.register_profile("spall", derandomize=True, deadline=None)
+settings.load_profile("spall")
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
