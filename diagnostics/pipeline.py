@@ -12,14 +12,16 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from diagnostics.denoise import RULES, wavelet_denoise
 from diagnostics.events import EventSettings, locate_events
 from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
+from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, Passage
-from diagnostics.validation import validate_record
+from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.width import estimate_width
-from spall.errors import SignalError
+from spall.errors import ParameterError, SignalError
 
 __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
 
@@ -40,9 +42,24 @@ class DiagnosisConfig:
     prewhiten: bool | str = "auto"
     raw_match_tolerance: float = 0.005
     events: EventSettings = field(default_factory=EventSettings)
+    # Optional conditioning of the record before the event stage. Both reshape the step pulse the
+    # event fit models exactly, and measured at 0 dB (15 kHz resonator, L 1-5 mm, 12 records) each
+    # took the resolved share from 11/12 to 0/12, so they are off by default; the event stage's own
+    # two-pole inversion handles an in-band resonance. "med": minimum entropy deconvolution;
+    # denoise: a wavelet threshold rule ("universal", "sure", "bayes").
+    deconvolution: str | None = None
+    denoise: str | None = None
     min_samples: float = 2.0
     min_evidence: tuple[float, float] = (2.0, 6.0)
     model_floor_samples: float = 0.1
+
+    def __post_init__(self):
+        # options are checked here, before any work
+        if self.deconvolution not in (None, "med"):
+            raise ParameterError(f"deconvolution={self.deconvolution!r}; choose None or 'med'")
+        if self.denoise is not None and self.denoise not in RULES:
+            valid = ", ".join(sorted(RULES))
+            raise ParameterError(f"denoise={self.denoise!r}; choose None or one of {valid}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -119,8 +136,15 @@ class DiagnosisPipeline:
                        else f"{fid.fault_type.replace('_', ' ')} fault: no outer-race width")
             return Diagnosis(**common, **empty, verdict=verdict, notes=tuple(notes),
                              warnings=tuple(warnings), stages=stages)
+        timing_input = sig
+        if c.denoise is not None:
+            timing_input = wavelet_denoise(timing_input, rule=c.denoise)
+            stages["denoised"] = timing_input
+        if c.deconvolution == "med":
+            stages["med"] = med(timing_input)
+            timing_input = stages["med"].output
         try:
-            ev = locate_events(sig, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
+            ev = locate_events(timing_input, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
         except SignalError as exc:
             notes.append(f"entry/exit events could not be fitted: {exc}")
             verdict = "outer-race fault; entry/exit not resolved"
@@ -130,17 +154,8 @@ class DiagnosisPipeline:
                              notes=tuple(notes), warnings=tuple(warnings), stages=stages)
         stages["events"] = ev
         notes += list(ev.notes)
-        unreliable = []
-        clipped = np.asarray(vr.clipped, bool)
-        if clipped.any():
-            # events within a few samples of a flat top cannot be timed
-            idx = np.flatnonzero(clipped)
-            ev_idx = np.round(np.r_[ev.t_entry_s, ev.t_exit_s] * fs).astype(int)
-            near = np.abs(idx[None, :] - ev_idx[:, None]).min(axis=1) <= 3
-            if near.any() or clipped.mean() > 0.01:
-                unreliable.append(f"clipped record ({100 * clipped.mean():.1f} % of samples in flat tops, "
-                                  f"{int(near.sum())} of {ev_idx.size} entry/exit events next to one): "
-                                  "A/B timing near clipped samples is unreliable")
+        reason = clipping_near_events(vr.clipped, np.r_[ev.t_entry_s, ev.t_exit_s], fs)
+        unreliable = [] if reason is None else [reason]
         w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
                            min_samples=c.min_samples, model_floor_samples=c.model_floor_samples,
                            min_evidence=c.min_evidence, unreliable=tuple(unreliable))

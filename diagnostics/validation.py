@@ -51,6 +51,7 @@ __all__ = [
     "check_nyquist",
     "check_speed",
     "clipped_mask",
+    "clipping_near_events",
     "integer_counts_note",
     "is_integer_counts",
     "remove_offset",
@@ -242,6 +243,35 @@ def check_band_resolution(fs_hz: float, *, fault_frequency_hz: float, n_harmonic
 
 # --------------------------------------------------------------------------------------------
 # clipping
+def clipping_near_events(clipped, event_times_s, fs_hz, *, guard_samples: int = 3,
+                         max_share: float = 0.01) -> str | None:
+    """Why entry/exit timing cannot be trusted on a clipped record, or None.
+
+    Parameters
+    ----------
+    clipped : (n,) bool array
+        Clipped samples (see :func:`clipped_mask`).
+    event_times_s : array
+        Entry and exit times, s.
+    fs_hz : float
+        Sampling rate, Hz.
+    guard_samples : int
+        An event this close to a clipped sample is untimeable.
+    max_share : float
+        Above this share of clipped samples the whole record is too clipped to time.
+    """
+    clipped = np.asarray(clipped, bool)
+    if not clipped.any():
+        return None
+    idx = np.flatnonzero(clipped)
+    ev = np.round(np.asarray(event_times_s, float) * fs_hz).astype(int)
+    near = np.abs(idx[None, :] - ev[:, None]).min(axis=1) <= guard_samples if ev.size else np.zeros(0, bool)
+    if not near.any() and clipped.mean() <= max_share:
+        return None
+    return (f"clipped record ({100 * clipped.mean():.1f} % of samples in flat tops, {int(near.sum())} of "
+            f"{ev.size} entry/exit events next to one): A/B timing near clipped samples is unreliable")
+
+
 def clipped_mask(x, *, min_run: int = 3, margin_samples: int = 0) -> np.ndarray:
     """Boolean mask of samples in flat tops at the record's extremes (converter clipping).
 

@@ -84,3 +84,16 @@ def test_diagnose_out_failed_json_leaves_no_orphan_figures(tmp_path, capsys, mon
     assert main(["diagnose", str(data), "--out", str(out)]) == 1
     assert "No space left on device" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == []
+
+
+def test_clipping_near_events_rule():
+    from diagnostics.validation import clipping_near_events
+
+    mask = np.zeros(1000, bool)
+    assert clipping_near_events(mask, [0.01, 0.02], 1000.0) is None
+    mask[500:503] = True
+    assert clipping_near_events(mask, [0.1, 0.2], 1000.0) is None  # far from every event
+    msg = clipping_near_events(mask, [0.1, 0.504], 1000.0)  # an exit 1 sample after a flat top
+    assert "1 of 2 entry/exit events next to one" in msg and "unreliable" in msg
+    mask[:50] = True  # 5 % of the record clipped: too clipped wherever the events are
+    assert "5.3 % of samples" in clipping_near_events(mask, [0.3], 1000.0)

@@ -99,3 +99,23 @@ def test_below_two_samples_is_reported_as_below_resolution():
     assert not d.resolvable and d.width_mm is None
     assert d.verdict.startswith("below resolution: L <")
     assert d.min_resolvable_width_mm == pytest.approx(0.2766, rel=0.01)  # 2 samples at 1500 rpm
+
+
+@pytest.mark.parametrize("cfg", [{"deconvolution": "med"}, {"denoise": "sure"}])
+def test_optional_conditioning_runs_and_is_kept(cfg):
+    # MED / wavelet denoising before the event stage are options (off by default: they reshape the
+    # step pulse); when on, their output is kept with the other stages
+    rec = _sim(2.0)
+    d = DiagnosisPipeline(DiagnosisConfig(**cfg)).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0,
+                                                     bearing="6307", warn=False)
+    assert ("med" if "deconvolution" in cfg else "denoised") in d.stages
+    assert d.fault_type == "outer_race"
+
+
+def test_unknown_deconvolution_is_a_parameter_error():
+    from spall.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="deconvolution='wiener'; choose None or 'med'"):
+        DiagnosisConfig(deconvolution="wiener")
+    with pytest.raises(ParameterError, match="denoise='median'; choose None or one of bayes, sure"):
+        DiagnosisConfig(denoise="median")
