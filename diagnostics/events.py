@@ -644,8 +644,9 @@ class EventAnalysis:
         The inverted in-band resonance (``frequency_hz``, ``q``), if any.
     secondary_events : int
         Other strong pulse groups in the passage (a second defect?).
-    alternative_t_ab_s : float or None
-        T_AB of the other reading (resonance inverted or not), when a resonance candidate was tried.
+    alternative_t_ab_s, alternative_fit_residual : float or None
+        T_AB and fit residual of the other reading (resonance inverted or not), when a resonance
+        candidate was tried.
     resonance_candidate : dict or None
         The spectral peak that was tried as an in-band resonance (``frequency_hz``, ``q``, ``ratio``).
     """
@@ -682,6 +683,7 @@ class EventAnalysis:
     notes: tuple[str, ...] = field(default=())
     settings: EventSettings = field(default_factory=EventSettings)
     alternative_t_ab_s: float | None = None
+    alternative_fit_residual: float | None = None
     resonance_candidate: dict | None = None
 
     @property
@@ -811,6 +813,10 @@ def _locate(raw, fs, period, settings, notes):
             raise error
         return plain
     peak = _resonance_peak(raw, settings, period_samples=period)
+    if peak is None and plain is not None:
+        # under noise the resonance hides in the record's spectrum but not in the averaged passage,
+        # whose noise is N times lower
+        peak = _resonance_peak(plain.template_raw, settings, period_samples=64)
     if peak is None and settings.invert_resonance == "auto":
         if plain is None:
             raise error
@@ -836,6 +842,7 @@ def _locate(raw, fs, period, settings, notes):
         return inverted
     best, other = sorted((plain, inverted), key=lambda r: r.fit_residual)
     return dataclasses.replace(best, alternative_t_ab_s=other.template_t_ab_s,
+                               alternative_fit_residual=other.fit_residual,
                                resonance_candidate={"frequency_hz": nu0 * fs, "q": q, "ratio": peak_ratio})
 
 

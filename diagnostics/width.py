@@ -149,13 +149,24 @@ def estimate_width(
         )
     if abs(events.template_jump_b) < 0.8 * abs(events.template_jump_a):
         separation.append("the exit step is not larger than the entry step")
+    if events.resonance is not None:
+        # the inverse filter leaves a short ringing residue: events closer than 1.5 periods of the
+        # inverted resonance overlap in it
+        period = fs / events.resonance["frequency_hz"]
+        if t_samples < 1.5 * period:
+            separation.append(f"T_AB = {t_samples:.1f} samples is within 1.5 periods of the inverted "
+                              f"{events.resonance['frequency_hz']:.0f} Hz resonance")
     if (ci[1] - ci[0]) > max_relative_interval * max(t_ab, 1e-300):
         separation.append(f"the interval is wider than {100 * max_relative_interval:.0f} % of the estimate")
     if keep.mean() < 0.6:
         inadequate.append(f"only {100 * keep.mean():.0f} % of the passages agree")
     cand = events.resonance_candidate
+    # the two readings (resonance inverted or not) disagree, and the chosen one does not explain the
+    # passage clearly better (by 5 % of its energy): the events depend on a guess
+    unclear = (events.alternative_fit_residual is None
+               or events.alternative_fit_residual - events.fit_residual < 0.05)
     if (cand is not None and events.alternative_t_ab_s is not None and cand["q"] >= 7 and cand["ratio"] >= 8
-            and abs(events.alternative_t_ab_s - t_ab) * fs > max(0.5, 0.03 * t_samples)):
+            and abs(events.alternative_t_ab_s - t_ab) * fs > max(0.5, 0.03 * t_samples) and unclear):
         inadequate.append(f"the events depend on inverting the resonance at {cand['frequency_hz']:.0f} Hz "
                           f"(T_AB {t_samples:.2f} vs {events.alternative_t_ab_s * fs:.2f} samples)")
     if events.fit_residual > 0.03:
