@@ -116,9 +116,10 @@ class Diagnosis:
             lines.append(f"  band: {self.band_hz[0]:.0f}–{self.band_hz[1]:.0f} Hz")
         if self.fault_type == "outer_race" and self.t_ab_s is not None:
             lo, hi = self.t_ab_ci_s
+            caveat = "" if self.resolvable else " — the fit's value, not a measurement (see below)"
             lines.append(
                 f"  passages: {self.n_passages}; T_AB {self.t_ab_s * 1e6:.1f} µs "
-                f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs)"
+                f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs){caveat}"
             )
         if self.verdict:
             lines.append(f"  {self.verdict}")
