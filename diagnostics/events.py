@@ -13,27 +13,31 @@ Method
    with a ``1/f`` slope; the ringing it excites is narrow-band and lower. The record is therefore
    filtered, zero-phase in the FFT domain, by ``H(f) = HP(f)·LP(f)``: a raised-cosine high-pass that
    removes the modes (default 0.24–0.29·fs, 3.7–4.5 kHz at 15,360 Hz) and a raised-cosine low-pass
-   (0.40–0.50·fs) that stands for the acquisition's anti-alias filter (any converter flat to 0.40·fs gives
-   the same result). A step of height J at time t0 then becomes the pulse ``J·p(t − t0)`` with ``p``
-   known exactly (:class:`StepPulse`): symmetric about t0, so the fit is free of filter delay.
-2. **In-band resonance.** A lightly damped resonance inside the timing band (a real housing, or the
-   simulator's ``--resonance-hz 3500``) turns each step into a ringing burst. It is detected as a narrow
-   spectral peak and inverted by the two-pole prediction-error filter of the record (Burg/Yule–Walker
-   AR(2) fitted to the band around the peak), the blind inverse filtering of Endo & Randall (MSSP 21
-   (2007) 906–919) reduced to the one mode that matters. The inverse is causal with unit lead
-   coefficient: it delays A and B alike, so T_AB is unaffected.
-3. **Passages.** The timing signal's energy is folded at the measured fault period; each passage's
+   (0.38–0.45·fs) that stands for the acquisition's anti-alias filter (any converter flat to 0.38·fs
+   gives the same result). A step of height J at time t0 then becomes the pulse ``J·p(t − t0)`` with
+   ``p`` known exactly (:class:`StepPulse`): odd about t0, so the fit is free of filter delay.
+2. **Passages.** The timing signal's energy is folded at the measured fault period; each passage's
    exit pulse is located near its predicted time (tolerating slip), and passages are aligned to
-   sub-sample precision by cross-correlating their envelope, then their waveform, with the running
-   average. Slip moves a passage as a whole and leaves its A→B interval exact, so the average keeps
-   sharp pulses while noise drops by √N.
-4. **Template fit.** On the averaged passage, B is the strongest pulse; A is the strongest pulse of the
-   opposite sign where the broadband activity of the passage begins (a variance change point, which keeps
-   A from being taken on noise far before the passage). Both onsets are then fitted jointly by variable
-   projection: ``y(n) = a·p(n − tA) + b·p(n − tB)``, amplitudes linear, onsets continuous.
-5. **Per passage.** Each passage's A and B follow from the linear influence of its samples on the
-   template fit (one Gauss–Newton step from the template solution, i.e. the delta method). Their mean is
-   the template value; their scatter gives the bootstrap interval in :mod:`diagnostics.width`.
+   sub-sample precision by cross-correlating the band-passed record, envelope first, then waveform,
+   with the running average. Slip moves a passage as a whole and leaves its A→B interval exact, so the
+   average keeps sharp pulses while noise drops by √N.
+3. **Template fit.** On the averaged passage, B is the strongest pulse. A is anchored at the broadband
+   onset of the passage (a variance change point, then the earliest downward step of comparable height
+   that explains most of the local variance) and fitted in the timing signal within ±1.5 samples of it;
+   both onsets are then fitted jointly by variable projection (Gauss–Newton; ``y(n) = a·p(n − tA) +
+   b·p(n − tB)``, amplitudes linear, onsets continuous). When T_AB is long enough a second pass in a
+   narrower band further above the modes refines them (the trap at L ≈ 1 mm).
+4. **Per passage and interval.** Each passage's A and B follow from the linear influence of its
+   samples on the template fit (the delta method); T_AB's sampling distribution comes from templates
+   re-averaged from passages drawn with replacement and re-fitted. Evidence of each step is measured
+   along the pulse from the passages' scatter (the noise is band-limited like the pulse).
+5. **In-band resonance.** A lightly damped resonance near the timing band (a real housing, or the
+   simulator's ``--resonance-hz 3500``) turns each step into a ringing burst. A candidate is a narrow
+   peak of the record's (or, under noise, the averaged passage's) spectrum; its pole pair is refined by
+   AR(2) on the ringing after B and inverted by the two-pole prediction-error filter — the blind inverse
+   filtering of Endo & Randall (MSSP 21 (2007) 906–919) reduced to the one mode that matters; causal
+   with unit lead tap, it delays A and B alike. Both readings, inverted and not, are fitted; the one the
+   two-pulse model explains better is kept and the other is reported with it.
 """
 
 from __future__ import annotations

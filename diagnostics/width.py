@@ -4,11 +4,16 @@ Width (Cui et al., JSV 364 (2016), Eq. 11 and 13): ``L = D·sin(ωc·T_AB/2)`` w
 cage speed ``ωc = 2π·BPFO/nb`` taken from the *measured* fault frequency, which removes speed error and
 cage slip from the width (:func:`simulator.bearing.cage_speed_from_bpfo`).
 
-Combination: passages whose T_AB is a robust outlier (more than ``k`` scaled MADs from the median) are
-dropped; the combined T_AB is the template fit corrected by the mean linear influence of the dropped
-passages (what re-fitting the template without them gives to first order); its interval is a percentile
-bootstrap over passages (Efron & Tibshirani 1993, ch. 13), widened in quadrature by a model-error floor.
-A confident wrong width is the worst output, so the verdict is "resolvable" only when every check passes.
+Combination: the event stage has already dropped outlying passages (robust MAD rule) and re-fitted the
+template on the rest; T_AB is that fit, and its interval is the percentile interval of the re-fitted
+bootstrap templates (Efron & Tibshirani 1993, ch. 13), widened in quadrature by a model-error floor
+calibrated on noise-free simulations.
+
+Verdicts: a width with its interval only when every check passes (a confident wrong width is the worst
+output); "below resolution: L < X mm" when the exit is clear and T_AB is only a few samples; "below
+resolution: entry and exit not separable" (no bound) when the evidence does not separate them; "no
+width" when the model does not hold (a second defect, clipping next to the events, the events
+depending on a resonance inversion, residual the two-step model cannot explain).
 """
 
 from __future__ import annotations
@@ -20,24 +25,8 @@ import numpy as np
 
 from diagnostics.events import reject_outliers
 from simulator.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
-from spall.errors import ParameterError
 
-__all__ = ["WidthEstimate", "bootstrap_mean_ci", "estimate_width", "reject_outliers"]
-
-
-def bootstrap_mean_ci(values, *, n_boot: int = 2000, level: float = 0.95, rng=None) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of ``values`` (resampling the values)."""
-    v = np.asarray(values, dtype=float)
-    if v.size < 2:
-        raise ParameterError(f"bootstrap needs >= 2 values, got {v.size}")
-    if not 0 < level < 1:
-        raise ParameterError(f"level={level!r} must be in (0, 1)")
-    gen = np.random.default_rng(rng)
-    idx = gen.integers(0, v.size, size=(int(n_boot), v.size))
-    means = v[idx].mean(axis=1)
-    a = 0.5 * (1 - level)
-    lo, hi = np.quantile(means, [a, 1 - a])
-    return float(lo), float(hi)
+__all__ = ["WidthEstimate", "estimate_width", "reject_outliers"]
 
 
 @dataclass(frozen=True, kw_only=True)

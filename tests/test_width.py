@@ -1,43 +1,28 @@
-"""Width stage: outlier rejection, bootstrap interval, width law and the resolvability verdict."""
+"""Width stage: the width law, outlier rejection, the interval, and the three kinds of verdict."""
 
 from __future__ import annotations
+
+import dataclasses
+from functools import lru_cache
 
 import numpy as np
 import pytest
 
-from diagnostics.width import bootstrap_mean_ci, reject_outliers
+from diagnostics.events import locate_events
+from diagnostics.width import estimate_width, reject_outliers
 from simulator.bearing import get_bearing, t_ab_to_width, width_to_t_ab
-from spall.errors import ParameterError
 
 
-def test_reject_outliers_drops_far_values_only():
-    v = np.r_[np.random.default_rng(0).normal(10, 0.1, 40), 30.0, -5.0]
-    keep = reject_outliers(v)
-    assert keep[:40].all() and not keep[40] and not keep[41]
+@lru_cache(maxsize=2)
+def _events_2mm():
+    from simulator import simulate_record
+
+    rec = simulate_record(2e-3, seed=0, snr_db=10.0, slip=0.01)
+    return rec, locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
 
 
-def test_reject_outliers_constant_keeps_all():
-    assert reject_outliers(np.ones(5)).all()
-
-
-def test_bootstrap_interval_covers_the_mean_at_the_nominal_rate():
-    rng = np.random.default_rng(1)
-    hits = 0
-    for _ in range(200):
-        v = rng.normal(0.0, 1.0, 40)
-        lo, hi = bootstrap_mean_ci(v, n_boot=400, rng=rng)
-        hits += lo <= 0.0 <= hi
-    assert 0.88 <= hits / 200 <= 0.99
-
-
-def test_bootstrap_is_seeded():
-    v = np.arange(10.0)
-    assert bootstrap_mean_ci(v, rng=3) == bootstrap_mean_ci(v, rng=3)
-
-
-def test_bootstrap_rejects_bad_level():
-    with pytest.raises(ParameterError, match="level"):
-        bootstrap_mean_ci(np.arange(5.0), level=1.5)
+def _estimate(ev, **kw):
+    return estimate_width(ev, bearing="6307", fault_frequency_hz=ev.fault_frequency_hz, **kw)
 
 
 def test_width_law_round_trip_cui_table2():
@@ -46,3 +31,61 @@ def test_width_law_round_trip_cui_table2():
     t = width_to_t_ab(2e-3, g, 25.0)
     assert t == pytest.approx(0.000942, rel=2e-3)
     assert t_ab_to_width(t, g, g.cage_speed_rad_s(25.0)) == pytest.approx(2e-3, rel=1e-12)
+
+
+def test_reject_outliers_drops_far_values_only():
+    v = np.r_[np.random.default_rng(0).normal(10, 0.1, 40), 30.0, -5.0]
+    keep = reject_outliers(v)
+    assert keep[:40].all() and not keep[40] and not keep[41]
+    assert reject_outliers(np.ones(5)).all()
+
+
+def test_resolved_width_and_interval():
+    rec, ev = _events_2mm()
+    w = _estimate(ev)
+    assert w.resolvable and w.verdict.startswith("width 2.0")
+    assert w.width_m == pytest.approx(2e-3, rel=0.01)
+    assert w.width_ci_m[0] < 2e-3 < w.width_ci_m[1]
+    # the interval is never narrower than the model-error floor (1.96 × 0.1 samples each side)
+    assert (w.t_ab_ci_s[1] - w.t_ab_ci_s[0]) * rec.fs_hz >= 2 * 1.96 * 0.1 - 1e-9
+    # ωc comes from the measured fault frequency: 2π·BPFO/nb
+    assert w.cage_speed_rad_s == pytest.approx(2 * np.pi * ev.fault_frequency_hz / 8)
+
+
+def test_weak_entry_is_not_separable_and_states_no_bound():
+    _, ev = _events_2mm()
+    w = _estimate(dataclasses.replace(ev, evidence_a=1.0))
+    assert not w.resolvable and w.width_m is None and w.width_bound_m is None
+    assert w.verdict.startswith("below resolution: entry and exit not separable (weak steps")
+    assert "smallest width this record could resolve is 0.28 mm" in w.verdict
+
+
+def test_short_interval_with_a_clear_exit_gives_an_upper_bound():
+    rec, ev = _events_2mm()
+    fs = rec.fs_hz
+    short = dataclasses.replace(ev, template_t_ab_s=1.5 / fs, t_ab_bootstrap_s=np.full(200, 1.5 / fs))
+    w = _estimate(short)
+    assert not w.resolvable and w.width_m is None
+    assert w.verdict.startswith("below resolution: L < 0.28 mm")
+    assert w.width_bound_m == pytest.approx(w.min_resolvable_width_m, rel=0.05)
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        ({"fit_residual": 0.2}, "the two-step model leaves 20 % of the passage unexplained"),
+        ({"secondary_events": 1}, "a second defect"),
+    ],
+)
+def test_model_failures_give_no_width_and_no_bound(change, match):
+    _, ev = _events_2mm()
+    w = _estimate(dataclasses.replace(ev, **change))
+    assert w.verdict.startswith("no width: ") and match in w.verdict
+    assert w.width_m is None and w.width_bound_m is None
+
+
+def test_unreliable_timing_withholds_everything():
+    _, ev = _events_2mm()
+    w = _estimate(ev, unreliable=("clipped record: A/B timing near clipped samples is unreliable",))
+    assert w.verdict.startswith("no width: clipped record")
+    assert w.width_m is None and w.width_bound_m is None and not w.resolvable
