@@ -516,37 +516,6 @@ def reject_outliers(values, *, k: float = 3.5) -> np.ndarray:
     return np.abs(v - med) <= k * mad
 
 
-def _profile(y, n, pulse, t_fixed, grid):
-    """RSS of the two-pulse fit over ``n`` as one onset runs over ``grid`` and the other stays at
-    ``t_fixed`` (vectorised 2×2 normal equations); also the amplitudes (moving, fixed)."""
-    pf = pulse(n - t_fixed)
-    pm = pulse(n[None, :] - np.asarray(grid, float)[:, None])
-    smm = np.einsum("gi,gi->g", pm, pm)
-    smf = pm @ pf
-    sff = pf @ pf
-    ym = pm @ y
-    yf = y @ pf
-    det = smm * sff - smf**2
-    det = np.where(det > 1e-12 * (smm * sff + 1e-300), det, np.nan)
-    a_m = (ym * sff - yf * smf) / det
-    a_f = (yf * smm - ym * smf) / det
-    rss = y @ y - (a_m * ym + a_f * yf)
-    return rss, a_m, a_f
-
-
-def _ambiguity(y, n, pulse, t_moving, t_fixed, grid, noise_rms, sign):
-    """How much worse (in units of the template's noise variance) the best fit with the moving onset
-    *away* from its solution is: small values mean another onset explains the passage about as well."""
-    rss, a_m, _a_f = _profile(y, n, pulse, t_fixed, grid)
-    ok = np.isfinite(rss) & (np.sign(a_m) == sign)
-    near = ok & (np.abs(grid - t_moving) <= 1.0)
-    far = ok & (np.abs(grid - t_moving) > 1.5)
-    if not near.any() or not far.any():
-        return math.inf
-    gap = float(np.min(rss[far]) - np.min(rss[near]))
-    return math.inf if noise_rms <= 0 else gap / noise_rms**2
-
-
 def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
     """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
     for _ in range(n_iter):
@@ -624,10 +593,6 @@ class EventAnalysis:
     evidence_a, evidence_b : float
         Pulse amplitudes over the template's noise along the pulse (measured from the scatter of the
         passages, so band-limited noise is not mistaken for white).
-    ambiguity : float
-        Likelihood gap (residual increase in units of the template's noise variance along the pulse)
-        between the fit
-        and the best fit with A or B elsewhere in the passage; small = the events are not unique.
     onset_share : float
         Share of the local variance of the averaged (broadband) passage that a downward step explains at
         the coarse entry: the broadband evidence that the passage starts there.
@@ -671,7 +636,6 @@ class EventAnalysis:
     template_jump_b: float
     evidence_a: float
     evidence_b: float
-    ambiguity: float
     onset_share: float
     onset_offset_samples: float
     period_s: float
@@ -967,7 +931,7 @@ def _analyse(source, fs, period, settings, resonance, notes):
     delta = (windows[:, w_lo:w_hi] - model) @ pinv.T
     # The template's noise is band-limited like the pulse, so a pulse-shaped fit captures far more of it
     # than white noise of the same variance would: measure the noise *along the pulse* from the scatter
-    # of the passages' projections on it, and express evidence and ambiguity in that unit.
+    # of the passages' projections on it, and express the evidence in that unit.
     p_b = pulse(nn - t_b)
     p_norm = float(np.sqrt(p_b @ p_b))
     proj = (windows[:, w_lo:w_hi] - windows[:, w_lo:w_hi].mean(axis=0)) @ (p_b / p_norm)
@@ -981,16 +945,6 @@ def _analyse(source, fs, period, settings, resonance, notes):
 
     t_a_i = t_a + delta[:, 2]
     t_b_i = t_b + delta[:, 3]
-    # is the entry unique? profile A over the whole search range with B at its solution (and B likewise)
-    t_max = settings.max_angle_fraction * period
-    lo_a = max(2.0, t_b - t_max - 6)
-    win = (n >= lo_a - settings.fit_margin_samples) & (n <= t_b + settings.fit_margin_samples)
-    # (a second pulse right at B would only patch B's shape: keep A's alternatives clear of it)
-    grid_a = np.arange(lo_a, t_b - 3.0, 0.25)
-    ambiguity_a = _ambiguity(template[win], n[win], pulse, t_a, t_b, grid_a, pulse_noise, np.sign(amp_a))
-    grid_b = np.arange(max(t_a + 3.0, t_b - 6.0), min(t_b + 6.0, length - 2.0), 0.25)
-    ambiguity_b = _ambiguity(template[win], n[win], pulse, t_b, t_a, grid_b, pulse_noise, np.sign(amp_b))
-    ambiguity = min(ambiguity_a, ambiguity_b)
     inliers = reject_outliers(t_b_i - t_a_i, k=settings.outlier_k)
     if inliers.sum() < 3:
         inliers = np.ones(n_pass, bool)
@@ -1030,7 +984,6 @@ def _analyse(source, fs, period, settings, resonance, notes):
         template_jump_b=float(amp_b),
         evidence_a=evidence_a,
         evidence_b=evidence_b,
-        ambiguity=ambiguity,
         onset_share=onset_share,
         onset_offset_samples=float(t_a - t_on),
         period_s=period_fit / fs,
