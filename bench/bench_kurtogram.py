@@ -18,7 +18,7 @@ from diagnostics.filters import bandpass
 from diagnostics.kurtogram import fast_kurtogram, select_band
 from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
-from simulator.bearing import get_bearing
+from spall_core.bearing import get_bearing
 
 FS, N = 15360.0, 8192
 

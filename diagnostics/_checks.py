@@ -12,7 +12,7 @@ import numbers
 
 import numpy as np
 
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["as_signal", "check_fs"]
 

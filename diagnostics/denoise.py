@@ -25,7 +25,7 @@ import numpy as np
 import pywt
 
 from diagnostics._checks import as_signal
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["RULES", "THRESHOLD_MODES", "noise_sigma", "wavelet_denoise"]
 

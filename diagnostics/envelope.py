@@ -12,7 +12,7 @@ from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.filters import bandpass
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["analytic_envelope", "squared_envelope", "squared_envelope_spectrum"]
 

@@ -53,7 +53,7 @@ from scipy import fft as sfft
 from scipy import signal
 
 from diagnostics._checks import as_signal, check_fs
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 __all__ = [
     "EventAnalysis",

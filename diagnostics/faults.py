@@ -1,7 +1,7 @@
 """Fault identification from the squared-envelope spectrum (SES).
 
 Each candidate fault type predicts a comb of lines ``h·f`` (BPFO, BPFI, 2·BSF, FTF from
-:meth:`simulator.bearing.BearingGeometry.fault_frequencies_hz`). Its evidence is the prominence of
+:meth:`spall_core.bearing.BearingGeometry.fault_frequencies_hz`). Its evidence is the prominence of
 those lines over the local SES background, turned into a probability under the noise-only
 hypothesis and combined over harmonics (Randall & Antoni, MSSP 25 (2011) 485–520, Sec. 3.4 and 5;
 the decision statistic below is ours and documented in :func:`harmonic_evidence`).
@@ -25,7 +25,7 @@ import scipy.fft as sfft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.envelope import squared_envelope
 from diagnostics.filters import bandpass
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = [
     "FAULT_TYPES",

@@ -13,7 +13,7 @@ import numpy as np
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["bandpass", "check_band"]
 

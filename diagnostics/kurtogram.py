@@ -37,7 +37,7 @@ from diagnostics.faults import (
     check_fault_frequencies,
     harmonic_evidence,
 )
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = [
     "BandCandidate",

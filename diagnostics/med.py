@@ -27,7 +27,7 @@ from scipy import linalg as sla
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["MEDResult", "med"]
 
@@ -166,7 +166,7 @@ def med(
         raise ParameterError(f"regularization={regularization!r} must be in [0, 1)")
     xc = x - x.mean()
     if not np.any(xc):
-        from spall.errors import SignalError
+        from spall_core.errors import SignalError
 
         raise SignalError("x is constant; MED needs a varying signal")
     # R_ij = Σ x[n-i] x[n-j] over the valid range n = L-1 .. N-1 (Toeplitz in the usual approximation)

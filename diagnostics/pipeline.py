@@ -21,7 +21,7 @@ from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.width import estimate_width
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
 

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from diagnostics._checks import as_signal
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["cepstrum_prewhiten"]
 

@@ -3,16 +3,16 @@
 Each check is a small function that either returns (a value, a mask, a note) or raises one of the
 toolkit's errors with the value, the limit and the fix. :func:`validate_record` runs them in order
 and returns a :class:`ValidationResult` whose ``notes`` and ``warnings`` the pipeline carries into
-the report; :func:`validate_recording` does the same for a :class:`diagnostics.io.Recording`.
+the report; :func:`validate_recording` does the same for a :class:`spall_io.reading.Recording`.
 
 Fatal (raise)
     non-finite samples, a single sample, a constant record, samples beyond what float64 analysis
-    supports (``|x| > 1e50``, :data:`MAX_ABS_VALUE`) (:class:`~spall.errors.SignalError`);
+    supports (``|x| > 1e50``, :data:`MAX_ABS_VALUE`) (:class:`~spall_core.errors.SignalError`);
     fewer than 3 periods of the fault frequency (``SignalError``); missing, zero or negative shaft
     speed, a fault frequency above Nyquist, a rate that cannot hold the fault band, an unknown or
-    impossible bearing (:class:`~spall.errors.ParameterError`).
+    impossible bearing (:class:`~spall_core.errors.ParameterError`).
 Noted (carried to the report)
-    flat tops at the converter limit (also a :class:`~spall.errors.ClippingWarning`; A/B timing next
+    flat tops at the converter limit (also a :class:`~spall_core.errors.ClippingWarning`; A/B timing next
     to clipped samples is unreliable, :func:`clipped_mask` marks them), a large DC offset or a drift
     (removed), integer counts without a scale (timing still works, amplitudes are in counts), other
     fault lines above Nyquist.
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simulator.bearing import BearingGeometry, get_bearing
-from spall.errors import ClippingWarning, InputFileError, ParameterError, SignalError
+from spall_core.bearing import BearingGeometry, get_bearing
+from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
 
 __all__ = [
     "FAULT_LABELS",
@@ -546,7 +546,7 @@ def validate_record(
 
 def validate_recording(recording, *, shaft_speed_hz: float | None = None, bearing=None,
                        **kwargs) -> ValidationResult:
-    """:func:`validate_record` on a :class:`diagnostics.io.Recording`.
+    """:func:`validate_record` on a :class:`spall_io.reading.Recording`.
 
     ``shaft_speed_hz``/``bearing`` override the recording's; ``scale_known`` defaults to the
     recording's (so integer counts without a scale are noted). Other keywords go to

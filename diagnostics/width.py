@@ -2,7 +2,7 @@
 
 Width (Cui et al., JSV 364 (2016), Eq. 11 and 13): ``L = D·sin(ωc·T_AB/2)`` with ``D = Dp + Db`` and the
 cage speed ``ωc = 2π·BPFO/nb`` taken from the *measured* fault frequency, which removes speed error and
-cage slip from the width (:func:`simulator.bearing.cage_speed_from_bpfo`).
+cage slip from the width (:func:`spall_core.bearing.cage_speed_from_bpfo`).
 
 Combination: the event stage has already dropped outlying passages (robust MAD rule) and re-fitted the
 template on the rest; T_AB is that fit, and its interval is the percentile interval of the re-fitted
@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from diagnostics.events import reject_outliers
-from simulator.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
+from spall_core.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
 
 __all__ = ["WidthEstimate", "estimate_width", "reject_outliers"]
 

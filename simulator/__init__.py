@@ -2,23 +2,19 @@
 
 Modules
 -------
-bearing
-    Geometry, fault frequencies, width ↔ angle ↔ time (leaf module, shared with diagnostics).
 params
     :class:`ModelParameters` — Table 1 values and the ones the paper leaves out.
 model
     :func:`simulate_record` → :class:`SimulatedRecord` (signal + entry/exit ground truth).
 acquisition
     Zero-phase anti-alias filter, decimation, additive noise.
-io
-    :func:`write_record` — CSV / WAV / NPZ plus the JSON sidecar, atomically.
 verify
     Kink detector on yb'' (finds A and B in the raw signal; Table 2 reproduction).
 _integrator
     The compiled (numba, cached) split-step RK4.
 
-The names below are imported lazily, so ``import simulator.bearing`` (what diagnostics uses) does
-not load numba or scipy.
+The names below are imported lazily, so ``import simulator.params`` does not load numba or scipy.
+Bearing geometry lives in :mod:`spall_core.bearing`; writing records to files in :mod:`spall_io.records`.
 """
 
 from __future__ import annotations
@@ -31,14 +27,12 @@ __all__ = [
     "detect_passages",
     "find_kinks",
     "simulate_record",
-    "write_record",
 ]
 
 _LAZY = {
     "ModelParameters": "simulator.params",
     "SimulatedRecord": "simulator.model",
     "simulate_record": "simulator.model",
-    "write_record": "simulator.io",
     "find_kinks": "simulator.verify",
     "detect_passages": "simulator.verify",
 }

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from scipy import signal as sps
 
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["PASS_EDGE", "STOP_ATTENUATION_DB", "STOP_EDGE", "add_noise", "antialias_taps", "decimate"]
 

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from simulator import acquisition
-from simulator.bearing import BearingGeometry, get_bearing, width_to_angle
 from simulator.params import ModelParameters
-from spall.errors import ParameterError, SignalError
+from spall_core.bearing import BearingGeometry, get_bearing, width_to_angle
+from spall_core.errors import ParameterError, SignalError
 
 __all__ = [
     "MAX_INTERNAL_RATE_HZ",
@@ -50,13 +50,6 @@ logger = logging.getLogger(__name__)
 MIN_INTERNAL_RATE_HZ = 100_000.0
 #: Above this the integration of a rig record would take minutes; refuse instead.
 MAX_INTERNAL_RATE_HZ = 20_000_000.0
-SCHEMA_VERSION = 1
-
-
-def _spall_version() -> str:
-    from spall import __version__
-
-    return __version__
 
 
 def _readonly(a, dtype=np.float64) -> np.ndarray:
@@ -144,60 +137,6 @@ class SimulatedRecord:
     @property
     def n_passages(self) -> int:
         return int(self.entries_s.size)
-
-    def to_sidecar(self) -> dict:
-        """JSON-ready labels (the sidecar schema of ``spall simulate``; the ``signal`` entry is added
-        by :func:`simulator.io.write_record`)."""
-        return {
-            "schema_version": SCHEMA_VERSION,
-            "spall_version": _spall_version(),
-            "fs_hz": self.fs_hz,
-            "n_samples": self.n_samples,
-            "rpm": self.rpm,
-            "shaft_speed_hz": self.shaft_speed_hz,
-            "bearing": self.bearing.to_dict(),
-            "width_mm": round(self.width_m * 1e3, 12),
-            "width_m": self.width_m,
-            "depth_m": self.depth_m,
-            "defect_position_rad": self.defect_position_rad,
-            "defect_angle_rad": self.defect_angle_rad,
-            "t_ab_s": self.t_ab_s,
-            "bpfo_hz": self.bpfo_hz,
-            "cage_speed_rad_s": self.cage_speed_rad_s,
-            "n_passages": self.n_passages,
-            "entries_s": self.entries_s.tolist(),
-            "exits_s": self.exits_s.tolist(),
-            "ball_index": self.ball_index.tolist(),
-            "slip_offsets_rad": self.slip_offsets_rad.tolist(),
-            "snr_db": self.snr_db,
-            "noise_sigma_m_s2": self.noise_sigma,
-            "slip": self.slip,
-            "speed_drift": self.speed_drift,
-            "seed": _seed_to_json(self.seed),
-            "resonance_hz": self.params.resonance_hz,
-            "load_n": self.params.load_n,
-            "oversample": self.oversample,
-            "internal_rate_hz": self.oversample * self.fs_hz,
-            "settle_s": self.settle_s,
-            "model_time_of_first_sample_s": self.model_time_of_first_sample_s,
-            "antialias": None
-            if self.oversample == 1
-            else {
-                "type": "linear-phase Kaiser FIR, delay-compensated (zero-phase)",
-                "pass_edge_hz": acquisition.PASS_EDGE * self.fs_hz,
-                "stop_edge_hz": acquisition.STOP_EDGE * self.fs_hz,
-                "stop_attenuation_db": acquisition.STOP_ATTENUATION_DB,
-            },
-            "model": self.params.to_dict(),
-        }
-
-
-def _seed_to_json(seed):
-    if seed is None or isinstance(seed, int | np.integer):
-        return None if seed is None else int(seed)
-    if isinstance(seed, np.random.SeedSequence):
-        return {"entropy": seed.entropy, "spawn_key": list(seed.spawn_key)}
-    return repr(seed)
 
 
 def _child_generators(seed) -> tuple[np.random.Generator, np.random.Generator]:

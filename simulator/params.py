@@ -29,7 +29,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["ModelParameters"]
 

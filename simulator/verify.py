@@ -31,7 +31,7 @@ import numpy as np
 from scipy import optimize
 from scipy import signal as sps
 
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 __all__ = [
     "TABLE2_WIDTHS_MM",
@@ -282,7 +282,7 @@ def reproduce_table2(
         ``ab_error_pct`` and ``bc_error_pct`` (relative to ``theory_s``), ``n_passages``,
         ``ab_max_error_pct`` (worst passage).
     """
-    from simulator.bearing import get_bearing
+    from spall_core.bearing import get_bearing
 
     g = get_bearing(bearing)
     wc = float(g.cage_speed_rad_s(shaft_speed_hz))

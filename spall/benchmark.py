@@ -45,10 +45,10 @@ import numpy as np
 from scipy import signal as sps
 from scipy import stats
 
-from spall import __version__
 from spall.dataset import default_workers, read_manifest, run_pool
-from spall.errors import InputFileError, SpallError
-from spall.fileio import check_writable, write_text_atomic
+from spall_core import __version__
+from spall_core.errors import InputFileError, SpallError
+from spall_io.fileio import check_writable, write_text_atomic
 
 __all__ = [
     "FEATURES",
@@ -164,9 +164,9 @@ def condition_indicators(
 # --------------------------------------------------------------------------------------------
 def _diagnose_file(task: dict) -> dict:
     """Load one file, diagnose it, compute its indicators; never raises for a bad record."""
-    from diagnostics.io import load_recording
     from diagnostics.pipeline import diagnose
-    from simulator.bearing import get_bearing
+    from spall_core.bearing import get_bearing
+    from spall_io.reading import load_recording
 
     row = {"id": task["id"], "status": "ok", "message": "", "warnings": ""}
     t0 = time.perf_counter()

@@ -55,10 +55,10 @@ from pathlib import Path
 
 import numpy as np
 
-from simulator.bearing import BearingGeometry, get_bearing, width_to_t_ab
-from spall import __version__
-from spall.errors import InputFileError, OutputError, ParameterError, RecipeError, SpallError
-from spall.fileio import write_text_atomic
+from spall_core import __version__
+from spall_core.bearing import BearingGeometry, get_bearing, width_to_t_ab
+from spall_core.errors import InputFileError, OutputError, ParameterError, RecipeError, SpallError
+from spall_io.fileio import write_text_atomic
 
 __all__ = [
     "FORMATS",
@@ -961,7 +961,8 @@ class _Journal:
 def _generate_one(task: dict) -> dict:
     """Simulate and write one record; return its manifest row (or an ``error`` entry)."""
     try:
-        from simulator import simulate_record, write_record
+        from simulator import simulate_record
+        from spall_io.records import write_record
 
         kw = simulate_kwargs(task["params"], seed=task["seed"], bearing=task["bearing_geometry"])
         rec = simulate_record(**kw)

@@ -20,7 +20,7 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from spall.errors import InputFileError
+from spall_core.errors import InputFileError
 
 __all__ = ["RECORDINGS", "RealRecording", "data_dir", "find_recordings"]
 
@@ -39,7 +39,7 @@ class RealRecording:
         Relative to the data folder.
     dataset : {"cwru", "mfpt"}
     bearing : str
-        Catalogue name in :data:`simulator.bearing.CATALOG`.
+        Catalogue name in :data:`spall_core.bearing.CATALOG`.
     shaft_speed_hz : float
         CWRU: the stored ``X###RPM`` / 60; MFPT: the stored ``rate`` (25 Hz).
     fs_hz : float

@@ -54,9 +54,6 @@ from pathlib import Path
 
 import numpy as np
 
-from spall import __version__
-from spall.errors import OutputError, ParameterError, SpallError
-from spall.fileio import write_text_atomic
 from spall.report_paper import (
     PAPER_FAULT_PERIOD_S,
     PAPER_IMPLIED_RPM,
@@ -69,6 +66,9 @@ from spall.report_paper import (
     reproduce_table2,
 )
 from spall.report_render import Figure, Heading, Notice, Para, Table, render_html, render_markdown
+from spall_core import __version__
+from spall_core.errors import OutputError, ParameterError, SpallError
+from spall_io.fileio import write_text_atomic
 
 __all__ = [
     "QUICK_ACCURACY_RECIPE",
@@ -340,7 +340,7 @@ def _table2_block(rows, *, rpm: float, table_id: str) -> Table:
 
 
 def _wc(rpm: float) -> float:
-    from simulator.bearing import get_bearing
+    from spall_core.bearing import get_bearing
 
     return get_bearing("6307").cage_speed_rad_s(rpm / 60.0)
 
@@ -407,7 +407,7 @@ def section_table2(folder: Path, *, dpi: int) -> tuple[_Section, dict]:
 
 
 def _bpfo(rpm: float) -> float:
-    from simulator.bearing import get_bearing
+    from spall_core.bearing import get_bearing
 
     return get_bearing("6307").bpfo_hz(rpm / 60.0)
 
@@ -481,8 +481,8 @@ def _recipe_info(recipe, folder: Path, gen) -> dict:
 def _diagnose_record(path: Path):
     """Load a dataset record from its file and sidecar and diagnose it (the stages are kept in
     ``Diagnosis.stages``)."""
-    from diagnostics.io import load_recording
     from diagnostics.pipeline import diagnose
+    from spall_io.reading import load_recording
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from simulator.bearing import get_bearing
+from spall_core.bearing import get_bearing
 
 __all__ = [
     "PAPER_IMPLIED_RPM",

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from simulator.bearing import (
+from spall_core.bearing import (
     CATALOG,
     BearingGeometry,
     angle_to_width,
@@ -15,7 +15,7 @@ from simulator.bearing import (
     width_to_angle,
     width_to_t_ab,
 )
-from spall.errors import InputFileError, ParameterError
+from spall_core.errors import InputFileError, ParameterError
 
 
 def test_6307_bpfo_at_1500_rpm():

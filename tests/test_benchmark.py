@@ -8,7 +8,6 @@ import re
 import numpy as np
 import pytest
 
-from simulator.bearing import get_bearing
 from spall.benchmark import (
     FEATURES,
     condition_indicators,
@@ -19,6 +18,7 @@ from spall.benchmark import (
 from spall.cli import main
 from spall.plots.benchmark import plot_error_vs_snr, plot_error_vs_width, save_figure
 from spall.realdata import RECORDINGS, data_dir, find_recordings
+from spall_core.bearing import get_bearing
 
 
 # -- condition indicators ----------------------------------------------------------------------

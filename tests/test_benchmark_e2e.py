@@ -11,10 +11,10 @@ import pytest
 
 pipeline = pytest.importorskip("diagnostics.pipeline", reason="diagnostics.pipeline not built yet")
 
-from diagnostics.io import load_recording  # noqa: E402
 from spall.benchmark import run_real_benchmark  # noqa: E402
 from spall.cli import main  # noqa: E402
 from spall.dataset import generate_dataset, load_recipe  # noqa: E402
+from spall_io.reading import load_recording  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

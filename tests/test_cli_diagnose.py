@@ -21,7 +21,7 @@ def _rec():
 
 @pytest.fixture
 def rig_csv(tmp_path):
-    from simulator import write_record
+    from spall_io.records import write_record
 
     path = tmp_path / "rig.csv"
     write_record(_rec(), path)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from diagnostics._checks import as_signal, check_fs
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 
 def test_as_signal_float64_is_copy_free_and_read_only():

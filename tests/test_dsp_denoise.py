@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from scipy.special import erf
 
 from diagnostics.denoise import RULES, THRESHOLD_MODES, _sure_min, noise_sigma, wavelet_denoise
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 N = 4096
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from diagnostics.envelope import analytic_envelope, squared_envelope, squared_envelope_spectrum
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 FS = 15360.0
 N = 8192

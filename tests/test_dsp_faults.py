@@ -10,8 +10,8 @@ from scipy.stats import chi2
 from test_dsp_signals import FS, N, impulse_train
 
 from diagnostics.faults import _fisher_log10_sf, harmonic_evidence, identify_fault
-from simulator.bearing import get_bearing
-from spall.errors import ParameterError
+from spall_core.bearing import get_bearing
+from spall_core.errors import ParameterError
 
 BEARINGS = {"6307": 25.0, "6205": 29.95}
 BAND = (2500.0, 4500.0)

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from diagnostics.filters import bandpass
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 FS = 15360.0
 

@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 from test_dsp_signals import FS, N, impulse_train
 
 from diagnostics.kurtogram import fast_kurtogram, select_band, spectral_kurtosis
-from simulator.bearing import get_bearing
-from spall.errors import ParameterError
+from spall_core.bearing import get_bearing
+from spall_core.errors import ParameterError
 
 FF = get_bearing("6307").fault_frequencies_hz(25.0)
 

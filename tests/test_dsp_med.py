@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from scipy import signal as sps
 
 from diagnostics.med import med
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 FS = 15360.0
 N = 8192

@@ -9,7 +9,7 @@ from scipy.stats import kurtosis
 from test_dsp_signals import FS, N, impulse_train
 
 from diagnostics.prewhiten import cepstrum_prewhiten
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 
 def test_output_has_flat_unit_spectrum_and_zero_cepstrum():

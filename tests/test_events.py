@@ -19,7 +19,7 @@ from diagnostics.events import (
     timing_filter_response,
     timing_signal,
 )
-from spall.errors import ParameterError, SignalError
+from spall_core.errors import ParameterError, SignalError
 
 
 @lru_cache(maxsize=8)

@@ -1,7 +1,7 @@
 """Property tests (issue 6): random arrays and random bytes thrown at the pipeline and the command.
 
 Whatever the input, :func:`diagnostics.diagnose` returns a Diagnosis or raises a documented
-:class:`~spall.errors.SpallError`; ``spall diagnose`` on random bytes exits 0 or 1 with no traceback.
+:class:`~spall_core.errors.SpallError`; ``spall diagnose`` on random bytes exits 0 or 1 with no traceback.
 No raw ValueError/IndexError/LinAlgError and no RuntimeWarning (overflow, divide by zero) from inside
 a stage: pytest runs with ``filterwarnings = error``, so a numeric warning fails here too.
 (The loaders alone are fuzzed in test_io_properties.py.)
@@ -18,14 +18,14 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from diagnostics import Diagnosis, diagnose
-from simulator.bearing import get_bearing
 from spall.cli import main
-from spall.errors import SpallError
+from spall_core.bearing import get_bearing
+from spall_core.errors import SpallError
 
 SETTINGS = settings(max_examples=50, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 # clipping is a warning, not a bug
-pytestmark = pytest.mark.filterwarnings("ignore::spall.errors.SpallWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::spall_core.errors.SpallWarning")
 
 
 @st.composite

@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simulator import simulate_record, write_record
-from simulator.bearing import width_to_t_ab
+from simulator import simulate_record
 from spall.cli import main
 from spall.dataset import (
     MANIFEST_COLUMNS,
@@ -27,7 +26,9 @@ from spall.dataset import (
     simulate_kwargs_from_row,
     verify_dataset,
 )
-from spall.errors import OutputError, ParameterError
+from spall_core.bearing import width_to_t_ab
+from spall_core.errors import OutputError, ParameterError
+from spall_io.records import write_record
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "datasets" / "smoke.toml"

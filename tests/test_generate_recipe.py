@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from spall.dataset import expand_recipe, load_recipe, parse_recipe, record_seed
-from spall.errors import InputFileError, RecipeError
+from spall_core.errors import InputFileError, RecipeError
 
 ROOT = Path(__file__).resolve().parents[1]
 

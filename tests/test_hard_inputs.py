@@ -20,10 +20,9 @@ import pytest
 import scipy.io
 from scipy.io import wavfile
 
-from diagnostics.io import load_recording
 from diagnostics.validation import check_clipping, integer_counts_note, remove_offset, validate_record
-from simulator.bearing import BearingGeometry, get_bearing
-from spall.errors import (
+from spall_core.bearing import BearingGeometry, get_bearing
+from spall_core.errors import (
     ClippingWarning,
     InputFileError,
     OutputError,
@@ -31,7 +30,8 @@ from spall.errors import (
     SignalError,
     SpallError,
 )
-from spall.fileio import atomic_path, check_writable, write_text_atomic
+from spall_io.fileio import atomic_path, check_writable, write_text_atomic
+from spall_io.reading import load_recording
 
 FS = 15360.0
 SHAFT_HZ = 25.0  # 1500 rpm: BPFO of the 6307 = 75.652 Hz
@@ -486,7 +486,7 @@ def test_interrupted_write_leaves_nothing(tmp_path):
 @pytest.mark.parametrize("ext", ["csv", "npz", "wav"])
 @pytest.mark.parametrize("stage", ["data", "sidecar", "rename"])
 def test_simulated_record_write_is_all_or_nothing(tmp_path, monkeypatch, spall_2mm, ext, stage):
-    import simulator.io as sio
+    import spall_io.records as sio
 
     if stage == "data":
         real = sio._WRITERS[ext]

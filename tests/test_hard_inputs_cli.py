@@ -29,7 +29,7 @@ from test_hard_inputs import (
 )
 
 from spall.cli import main
-from spall.errors import SpallError
+from spall_core.errors import SpallError
 
 RIG = ["--rpm", "1500", "--bearing", "6307"]
 
@@ -56,7 +56,8 @@ def files_in(folder: Path) -> list[str]:
 @pytest.fixture(scope="module")
 def rig_files(tmp_path_factory):
     """The simulator's 2 mm record as CSV + sidecar (fs, speed, bearing from the sidecar)."""
-    from simulator import simulate_record, write_record
+    from simulator import simulate_record
+    from spall_io.records import write_record
 
     folder = tmp_path_factory.mktemp("rig")
     rec = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs_hz=FS, n_samples=8192, seed=0)
@@ -167,7 +168,7 @@ def test_unusable_signal_gives_one_line_and_exit_1(tmp_path, capsys, x, match):
     assert_one_error_line(err, match=match)
 
 
-@pytest.mark.filterwarnings("default::spall.errors.ClippingWarning")
+@pytest.mark.filterwarnings("default::spall_core.errors.ClippingWarning")
 def test_clipped_record_runs_and_warns_once(rig_files, tmp_path, capsys, caplog):
     x = rig_files["signal"]
     limit = 0.3 * np.max(np.abs(x))
@@ -312,7 +313,7 @@ def _disk_full(*_args, **_kwargs):
 
 @pytest.mark.parametrize("ext", ["csv", "wav", "npz"])
 def test_simulate_disk_full_leaves_nothing(tmp_path, capsys, monkeypatch, ext):
-    import simulator.io as sio
+    import spall_io.records as sio
 
     real = sio._WRITERS[ext]
 
@@ -328,7 +329,7 @@ def test_simulate_disk_full_leaves_nothing(tmp_path, capsys, monkeypatch, ext):
 
 
 def test_simulate_interrupted_write_leaves_nothing(tmp_path, capsys, monkeypatch):
-    import simulator.io as sio
+    import spall_io.records as sio
 
     real = sio._WRITERS["csv"]
 

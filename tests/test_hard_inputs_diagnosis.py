@@ -32,7 +32,7 @@ def test_two_defects_give_no_outer_race_width():
     assert any("two defects" in w for w in d.warnings)
 
 
-@pytest.mark.filterwarnings("ignore::spall.errors.ClippingWarning")
+@pytest.mark.filterwarnings("ignore::spall_core.errors.ClippingWarning")
 def test_clipped_record_does_not_claim_a_width_bound_it_cannot_support(spall_2mm):
     # 2 mm spall clipped at 30 % of its peak: today "below resolution: L < 0.56 mm" — an upper bound
     # 3.6x below the truth. Near clipped samples A/B timing is unreliable, so no bound may be stated.
@@ -65,8 +65,9 @@ def test_diagnose_out_failed_json_leaves_no_orphan_figures(tmp_path, capsys, mon
     # disk full on one file of the --out set: nothing of this file's set may be left behind
     import contextlib
 
-    import spall.fileio as fio
-    from simulator import simulate_record, write_record
+    import spall_io.fileio as fio
+    from simulator import simulate_record
+    from spall_io.records import write_record
 
     rec = simulate_record(2e-3, seed=0)
     data, _ = write_record(rec, tmp_path / "rig.csv")

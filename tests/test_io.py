@@ -1,4 +1,4 @@
-"""diagnostics.io.load_recording: every format path and every error branch, on files made in tmp_path."""
+"""spall_io.reading.load_recording: every format path and every error branch, on files made in tmp_path."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import scipy.io
 
-from diagnostics.io import AGREEMENT_RTOL, Recording, load_recording
-from simulator.bearing import CATALOG, BearingGeometry
-from spall.errors import InputFileError, ParameterError, SignalError
+from spall_core.bearing import CATALOG, BearingGeometry
+from spall_core.errors import InputFileError, ParameterError, SignalError
+from spall_io.reading import AGREEMENT_RTOL, Recording, load_recording
 
 FS = 15360.0
 
@@ -730,7 +730,8 @@ def test_sidecar_errors(tmp_path):
 
 @pytest.mark.parametrize("ext", ["csv", "wav", "npz"])
 def test_simulator_files_round_trip(tmp_path, ext):
-    from simulator import simulate_record, write_record
+    from simulator import simulate_record
+    from spall_io.records import write_record
 
     sim = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs_hz=FS, n_samples=1024, seed=3)
     data_path, side_path = write_record(sim, tmp_path / f"sim.{ext}")

@@ -17,8 +17,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from diagnostics.io import Recording, load_recording
-from spall.errors import InputFileError, ParameterError, SignalError
+from spall_core.errors import InputFileError, ParameterError, SignalError
+from spall_io.reading import Recording, load_recording
 
 DOCUMENTED = (InputFileError, SignalError, ParameterError)
 SETTINGS = settings(max_examples=60, deadline=None,

@@ -113,7 +113,7 @@ def test_optional_conditioning_runs_and_is_kept(cfg):
 
 
 def test_unknown_deconvolution_is_a_parameter_error():
-    from spall.errors import ParameterError
+    from spall_core.errors import ParameterError
 
     with pytest.raises(ParameterError, match="deconvolution='wiener'; choose None or 'med'"):
         DiagnosisConfig(deconvolution="wiener")

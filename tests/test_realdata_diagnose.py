@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from diagnostics.io import load_recording
 from diagnostics.pipeline import DiagnosisPipeline
+from spall_io.reading import load_recording
 
 pytestmark = pytest.mark.realdata
 PIPE = DiagnosisPipeline()

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from diagnostics.io import load_recording
-from simulator.bearing import CATALOG
-from spall.errors import InputFileError
+from spall_core.bearing import CATALOG
+from spall_core.errors import InputFileError
+from spall_io.reading import load_recording
 
 pytestmark = pytest.mark.realdata
 

@@ -18,8 +18,6 @@ from pathlib import Path
 
 import pytest
 
-from spall import __version__
-from spall.errors import OutputError
 from spall.report import (
     REPORT_KIND,
     build_report,
@@ -37,6 +35,8 @@ from spall.report_paper import (
     reproduce_table2,
 )
 from spall.report_render import Figure, Heading, Notice, Para, Table, render_html, render_markdown
+from spall_core import __version__
+from spall_core.errors import OutputError
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "reports" / "reference"

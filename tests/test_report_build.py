@@ -17,10 +17,10 @@ import pytest
 from conftest import data_dir
 from test_report import _parse
 
-from spall import __version__
 from spall.cli import main
 from spall.report import REPORT_KIND, fmt_paper, fmt_pct, fmt_s, source_tree_hash
 from spall.report_paper import PAPER_TABLE2, PAPER_TABLE3
+from spall_core import __version__
 
 pytestmark = pytest.mark.slow
 

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from simulator import ModelParameters, simulate_record
-from simulator.bearing import get_bearing
 from simulator.verify import detect_passages
-from spall.errors import ParameterError
+from spall_core.bearing import get_bearing
+from spall_core.errors import ParameterError
+from spall_io.sidecar import sidecar_labels
 
 G6307 = get_bearing("6307")
 FS_RIG = 15360.0
@@ -153,7 +154,7 @@ def test_resonance_in_band_rings():
     f = np.fft.rfftfreq(rec.n_samples, 1 / rec.fs_hz)
     spec = np.abs(np.fft.rfft(rec.clean_signal * np.hanning(rec.n_samples)))
     assert abs(f[np.argmax(spec)] - 3500.0) < 200.0
-    assert rec.params.resonance_hz == 3500.0 and rec.to_sidecar()["resonance_hz"] == 3500.0
+    assert rec.params.resonance_hz == 3500.0 and sidecar_labels(rec)["resonance_hz"] == 3500.0
 
 
 # -- noise, slip, drift, seeds -------------------------------------------------------------------
@@ -226,7 +227,7 @@ def test_record_arrays_are_read_only(rig_2mm):
 def test_sidecar_is_json_ready(rig_2mm):
     import json
 
-    side = json.loads(json.dumps(rig_2mm.to_sidecar(), allow_nan=False))
+    side = json.loads(json.dumps(sidecar_labels(rig_2mm), allow_nan=False))
     assert side["schema_version"] == 1 and side["rpm"] == 1500.0 and side["width_mm"] == 2.0
     assert side["entries_s"] == rig_2mm.entries_s.tolist()
     assert side["model"]["ks_n_m"] == 4.241e4 and side["snr_db"] is None
@@ -260,7 +261,7 @@ def test_bad_arguments(kwargs, match):
 
 
 def test_divergence_is_an_error_not_garbage():
-    from spall.errors import SignalError
+    from spall_core.errors import SignalError
 
     stiff = ModelParameters(kb_n_m1_5=1e16, clearance_m=0.0)  # contact mode far above the step limit
     with pytest.raises(SignalError, match="diverged at 122880 Hz"):
@@ -269,7 +270,7 @@ def test_divergence_is_an_error_not_garbage():
 
 def test_importing_bearing_does_not_load_numba():
     code = (
-        "import sys, simulator.bearing, simulator; "
+        "import sys, spall_core.bearing, simulator; "
         "assert 'numba' not in sys.modules and 'scipy' not in sys.modules, sorted(sys.modules); "
         "print(simulator.ModelParameters().load_n)"
     )

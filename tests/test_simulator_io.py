@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy.io import wavfile
 
-from simulator import simulate_record, write_record
-from spall.errors import OutputError
+from simulator import simulate_record
+from spall_core.errors import OutputError
+from spall_io.records import write_record
 
 # the sidecar keys every consumer relies on (contracts.md / issue 2)
 SIDECAR_KEYS = {
@@ -78,7 +79,7 @@ def test_write_record_unknown_extension(tmp_path, rec):
 
 def test_wav_rounds_a_non_integer_rate(tmp_path, caplog):
     rec = simulate_record(2e-3, fs_hz=15360.5, n_samples=256)
-    with caplog.at_level(logging.WARNING, logger="simulator.io"):
+    with caplog.at_level(logging.WARNING, logger="spall_io.records"):
         data, side = write_record(rec, tmp_path / "r.wav")
     assert "written as 15360 Hz" in caplog.text
     assert wavfile.read(data)[0] == 15360

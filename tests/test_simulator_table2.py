@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from simulator import simulate_record
-from simulator.bearing import get_bearing, width_to_t_ab
 from simulator.verify import detect_passages
+from spall_core.bearing import get_bearing, width_to_t_ab
 
 G = get_bearing("6307")
 FS_RAW = 983040.0  # 64 × the rig rate, raw model output (oversample=1)

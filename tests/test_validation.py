@@ -7,7 +7,6 @@ import warnings
 import numpy as np
 import pytest
 
-from diagnostics.io import load_recording
 from diagnostics.validation import (
     check_band_resolution,
     check_bearing,
@@ -26,8 +25,9 @@ from diagnostics.validation import (
     validate_record,
     validate_recording,
 )
-from simulator.bearing import CATALOG
-from spall.errors import ClippingWarning, InputFileError, ParameterError, SignalError
+from spall_core.bearing import CATALOG
+from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
+from spall_io.reading import load_recording
 
 FS = 15360.0
 B6307 = CATALOG["6307"]

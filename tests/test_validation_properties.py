@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from diagnostics.validation import clipped_mask, remove_offset, validate_record
-from spall.errors import ClippingWarning, InputFileError, ParameterError, SignalError
+from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
 
 DOCUMENTED = (InputFileError, SignalError, ParameterError)
 SETTINGS = settings(max_examples=80, deadline=None)

@@ -10,7 +10,7 @@ import pytest
 
 from diagnostics.events import locate_events
 from diagnostics.width import estimate_width, reject_outliers
-from simulator.bearing import get_bearing, t_ab_to_width, width_to_t_ab
+from spall_core.bearing import get_bearing, t_ab_to_width, width_to_t_ab
 
 
 @lru_cache(maxsize=2)

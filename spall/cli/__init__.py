@@ -20,8 +20,8 @@ import os
 import sys
 import warnings
 
-from spall import __version__
-from spall.errors import SpallError, SpallWarning
+from spall_core import __version__
+from spall_core.errors import SpallError, SpallWarning
 
 __all__ = ["main"]
 

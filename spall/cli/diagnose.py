@@ -8,7 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
-from spall.errors import OutputError, SpallError
+from spall_core.errors import OutputError, SpallError
 
 logger = logging.getLogger(__name__)
 
@@ -57,7 +57,7 @@ def _outputs(out_dir: Path, stem: str) -> dict[str, Path]:
 
 
 def _one(path, args, pipeline):
-    from diagnostics.io import load_recording
+    from spall_io.reading import load_recording
 
     shaft = (
         args.shaft_hz
@@ -93,8 +93,8 @@ def _one(path, args, pipeline):
 
 def _write(diag, rec, out_dir: Path, *, force: bool):
     """Write the JSON and the figures of one file as a set: all of them, or none."""
-    from spall import fileio
     from spall.plots.diagnosis import render_figures
+    from spall_io import fileio
 
     stem = Path(diag.file).stem
     outs = _outputs(out_dir, stem)

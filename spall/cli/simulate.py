@@ -12,7 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["add_parser", "run"]
 
@@ -115,8 +115,8 @@ def _finite(name: str, value: float, *, positive: bool = False, non_negative: bo
 
 
 def run(args) -> int:
-    from simulator.bearing import get_bearing
-    from simulator.io import check_record_path
+    from spall_core.bearing import get_bearing
+    from spall_io.records import check_record_path
 
     # cheap checks first, with the flag names the user typed
     geometry = get_bearing(args.bearing)
@@ -150,11 +150,12 @@ def run(args) -> int:
     data_path, side_path, _ = check_record_path(out, force=args.force)
     png = out.with_suffix(".png")
     if args.plot:
-        from spall.fileio import check_writable
+        from spall_io.fileio import check_writable
 
         check_writable(png, force=args.force)
 
-    from simulator import simulate_record, write_record
+    from simulator import simulate_record
+    from spall_io.records import write_record
 
     rec = simulate_record(
         width_mm / 1e3,
@@ -182,7 +183,7 @@ def run(args) -> int:
     data_path, side_path = write_record(rec, out, force=args.force)
     written = [str(data_path), str(side_path)]
     if png_bytes is not None:
-        from spall.fileio import atomic_path
+        from spall_io.fileio import atomic_path
 
         with atomic_path(png) as tmp:
             tmp.write_bytes(png_bytes)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from spall.fileio import atomic_path
+from spall_io.fileio import atomic_path
 
 __all__ = ["plot_error_vs_snr", "plot_error_vs_width", "save_figure"]
 

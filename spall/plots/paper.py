@@ -22,7 +22,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from spall.fileio import atomic_path
+from spall_io.fileio import atomic_path
 
 __all__ = [
     "plot_accuracy",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from spall.fileio import atomic_path
+from spall_io.fileio import atomic_path
 
 __all__ = ["plot_record", "save_record_plot"]
 

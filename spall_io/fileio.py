@@ -12,7 +12,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from spall.errors import OutputError
+from spall_core.errors import OutputError
 
 __all__ = ["atomic_path", "check_writable", "write_text_atomic"]
 

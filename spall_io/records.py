@@ -6,7 +6,7 @@ Formats (the toolkit's contract):
 * ``.wav`` — mono IEEE float32 at round(fs) Hz, the signal as is (m/s², not normalised);
 * ``.npz`` — ``acceleration_m_s2`` (float64) and ``fs_hz``.
 
-The sidecar has the same stem (``x.csv`` → ``x.json``) and holds :meth:`SimulatedRecord.to_sidecar`
+The sidecar has the same stem (``x.csv`` → ``x.json``) and holds :func:`spall_io.sidecar.sidecar_labels`
 plus a ``signal`` entry naming the data file. Both files are written to temporary names and renamed
 only when both are complete, so a failure leaves nothing behind.
 """
@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from spall.errors import OutputError
-from spall.fileio import atomic_path, check_writable
+from spall_core.errors import OutputError
+from spall_io.fileio import atomic_path, check_writable
+from spall_io.sidecar import sidecar_labels, sidecar_path
 
 __all__ = ["FORMATS", "sidecar_path", "write_record"]
 
@@ -38,11 +39,6 @@ def _format_of(path: Path) -> str:
             f"(got {path.suffix or 'no extension'!r})"
         )
     return fmt
-
-
-def sidecar_path(path) -> Path:
-    """The JSON sidecar of a data file (same folder and stem, ``.json``)."""
-    return Path(path).with_suffix(".json")
 
 
 def check_record_path(path, *, force: bool = False) -> tuple[Path, Path, str]:
@@ -98,14 +94,14 @@ def write_record(rec, path, *, force: bool = False) -> tuple[Path, Path]:
     path : str or os.PathLike
         ``.csv``, ``.wav`` or ``.npz``; the sidecar is ``path`` with ``.json``.
     force : bool
-        Overwrite existing files (otherwise :class:`~spall.errors.OutputError`).
+        Overwrite existing files (otherwise :class:`~spall_core.errors.OutputError`).
 
     Returns
     -------
     data_path, sidecar_path : Path
     """
     data, side, fmt = check_record_path(path, force=force)
-    labels = rec.to_sidecar()
+    labels = sidecar_labels(rec)
     labels["signal"] = {"file": data.name, "format": fmt, "column": COLUMN, "units": "m/s^2"}
     text = json.dumps(labels, indent=2, allow_nan=False) + "\n"
     side_done = False

@@ -9,7 +9,7 @@ Rules
 -----
 * A value the file states (WAV header rate, time column, CWRU ``X###RPM``, MFPT ``sr``/``rate``,
   a CWRU npz file name, a spall sidecar) is used when the caller gives none; a given value that
-  differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall.errors.InputFileError`
+  differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall_core.errors.InputFileError`
   naming both values.
 * No rate anywhere is an error telling the user to pass ``--fs``. A missing shaft speed is not an
   error here (``shaft_speed_hz=None``); :mod:`diagnostics.validation` decides whether the analysis
@@ -18,8 +18,8 @@ Rules
 * Size limits: files above :data:`MAX_FILE_BYTES` (1 GiB) and records above :data:`MAX_SAMPLES`
   (2**27 samples, 1 GiB as float64) are refused before anything large is read; CSV text is parsed
   in chunks, so memory stays near the size of the output array.
-* Only :class:`~spall.errors.InputFileError`, :class:`~spall.errors.SignalError` and
-  :class:`~spall.errors.ParameterError` leave this module.
+* Only :class:`~spall_core.errors.InputFileError`, :class:`~spall_core.errors.SignalError` and
+  :class:`~spall_core.errors.ParameterError` leave this module.
 
 File layouts
 ------------
@@ -41,7 +41,7 @@ NPZ
     ``acceleration_m_s2`` (simulator). Scalars ``fs_hz``/``fs``/``sr`` give the rate. CWRU names
     ``<rpm>_<label>_DE12.npz`` / ``_DE48`` give the nominal speed and 12/48 kHz; ``<rpm>_Normal.npz``
     is CWRU's 48 kHz baseline.
-Sidecar JSON (``schema_version``; see the simulator's ``to_sidecar``)
+Sidecar JSON (``schema_version``; schema in :mod:`spall_io.sidecar`)
     Beside a data file with the same stem, or passed itself (it names its data file): fs, shaft
     speed, bearing geometry, units and the truth labels are taken from it.
 """
@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import codecs
 import itertools
-import json
 import logging
 import math
 import os
@@ -62,8 +61,9 @@ from pathlib import Path
 
 import numpy as np
 
-from simulator.bearing import BearingGeometry, get_bearing
-from spall.errors import InputFileError, ParameterError, SignalError, SpallError
+from spall_core.bearing import BearingGeometry, get_bearing
+from spall_core.errors import InputFileError, ParameterError, SignalError, SpallError
+from spall_io.sidecar import parse_sidecar, sidecar_column, sidecar_data_path, sidecar_number
 
 __all__ = [
     "AGREEMENT_RTOL",
@@ -260,7 +260,7 @@ def load_recording(
     fmt = _format_of(path)
     if fmt == "sidecar":
         sidecar, sidecar_path = _read_sidecar(path, required=True, max_bytes=max_bytes), path
-        path = _sidecar_data_path(path, sidecar)
+        path = sidecar_data_path(path, sidecar)
         fmt = _format_of(path)
         if fmt == "sidecar":
             raise InputFileError("a sidecar's signal file must be a data file, not another .json", path=path)
@@ -273,7 +273,7 @@ def load_recording(
             if sidecar is None:
                 sidecar_info.append(f"{beside.name} beside the data is not a spall sidecar; ignored")
     if sidecar is not None and column is None and channel is None:
-        column = _sidecar_column(sidecar, fmt)
+        column = sidecar_column(sidecar, fmt)
 
     reader = {"csv": _read_csv, "wav": _read_wav, "mat": _read_mat, "npz": _read_npz}[fmt]
     try:
@@ -495,60 +495,19 @@ def _read_sidecar(path: Path, *, required: bool, max_bytes: int):
     """The sidecar mapping, or None (only when not ``required``) if ``path`` is not a sidecar."""
     _check_file(path, max_bytes=min(max_bytes, 64 << 20))
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-        data = json.loads(text)
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        if not required:
-            return None
-        msg = exc.__class__.__name__ if isinstance(exc, RecursionError) else str(exc)
-        raise InputFileError(f"not a readable JSON sidecar ({msg})", path=path) from None
+        raw = path.read_bytes()
     except OSError as exc:
         raise InputFileError(f"cannot read ({exc.strerror or exc})", path=path) from None
-    if not isinstance(data, dict) or "schema_version" not in data:
-        if not required:
-            return None
-        raise InputFileError("not a spall sidecar (a JSON object with 'schema_version' and 'signal'); "
-                             "pass the data file instead", path=path)
-    if data["schema_version"] != 1:
-        raise InputFileError(f"sidecar schema_version {data['schema_version']!r} is not supported "
-                             "(this spall reads version 1)", path=path)
-    return data
-
-
-def _sidecar_data_path(path: Path, sidecar: dict) -> Path:
-    sig = sidecar.get("signal")
-    name = sig.get("file") if isinstance(sig, dict) else None
-    if not isinstance(name, str) or not name:
-        raise InputFileError("sidecar has no 'signal': {'file': ...} naming its data file", path=path)
-    return path.parent / name
-
-
-def _sidecar_column(sidecar: dict, fmt: str):
-    sig = sidecar.get("signal")
-    if isinstance(sig, dict) and isinstance(sig.get("column"), str) and fmt in ("csv", "npz"):
-        return sig["column"]
-    return None
-
-
-def _sidecar_number(sidecar, key, path):
-    value = sidecar.get(key)
-    if value is None:
-        return None
-    try:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError
-        return float(value)
-    except (TypeError, OverflowError):
-        raise InputFileError(f"sidecar {key}={str(value)[:40]!r} is not a usable number", path=path) from None
+    return parse_sidecar(raw, path, required=required)
 
 
 def _apply_sidecar(raw: _Raw, sidecar: dict, spath: Path, data_path: Path) -> None:
-    fs = _sidecar_number(sidecar, "fs_hz", spath)
+    fs = sidecar_number(sidecar, "fs_hz", spath)
     if fs is not None:
         raw.fs.insert(0, (fs, f"sidecar {spath.name}"))
-    speed = _sidecar_number(sidecar, "shaft_speed_hz", spath)
+    speed = sidecar_number(sidecar, "shaft_speed_hz", spath)
     if speed is None:
-        rpm = _sidecar_number(sidecar, "rpm", spath)
+        rpm = sidecar_number(sidecar, "rpm", spath)
         speed = None if rpm is None else rpm / 60.0
     if speed is not None:
         raw.speed.insert(0, (speed, f"sidecar {spath.name}"))

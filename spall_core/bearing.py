@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spall.errors import InputFileError, ParameterError
+from spall_core.errors import InputFileError, ParameterError
 
 __all__ = [
     "CATALOG",
