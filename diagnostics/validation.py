@@ -147,7 +147,7 @@ def check_duration(n_samples: int, fs_hz: float, *, fault_frequency_hz: float, n
 def check_fs(fs_hz) -> float:
     """Return the sampling rate as float; raise :class:`ParameterError` unless it is positive and finite."""
     if fs_hz is None:
-        raise ParameterError("no sampling rate: pass --fs HZ")
+        raise ParameterError("no sampling rate: pass fs_hz=HZ")
     try:
         fs = float(fs_hz)
     except (TypeError, ValueError):
@@ -160,7 +160,7 @@ def check_fs(fs_hz) -> float:
 def check_speed(shaft_speed_hz) -> float:
     """Return the shaft speed (Hz); raise :class:`ParameterError` when it is missing, zero or negative."""
     if shaft_speed_hz is None:
-        raise ParameterError("no shaft speed: the file does not state it; pass --rpm RPM or --shaft-hz HZ")
+        raise ParameterError("no shaft speed: the file does not state it; pass shaft_speed_hz=HZ")
     try:
         v = float(shaft_speed_hz)
     except (TypeError, ValueError):
@@ -169,7 +169,7 @@ def check_speed(shaft_speed_hz) -> float:
         raise ParameterError(f"shaft_speed_hz={shaft_speed_hz!r} must be finite")
     if v <= 0:
         raise ParameterError(f"shaft speed {v:g} Hz must be > 0 (a stopped or reversed shaft gives no "
-                             "fault frequency); pass --rpm RPM or --shaft-hz HZ")
+                             "fault frequency); pass shaft_speed_hz=HZ")
     return v
 
 
@@ -181,7 +181,7 @@ def check_bearing(bearing) -> BearingGeometry:
     that names the bearing.
     """
     if bearing is None:
-        raise ParameterError("no bearing: pass --bearing 6307|6205|mfpt|PATH.json")
+        raise ParameterError("no bearing: pass bearing=6307|6205|mfpt|PATH.json")
     if isinstance(bearing, BearingGeometry):
         return bearing
     if isinstance(bearing, dict):
@@ -216,7 +216,7 @@ def check_nyquist(fs_hz: float, fault_frequencies_hz: dict[str, float], *,
     if f >= nyq:
         raise ParameterError(
             f"{FAULT_LABELS.get(fault, fault)} = {f:.4g} Hz is at or above Nyquist fs/2 = {nyq:.4g} Hz: "
-            "the shaft speed is too high for this rate (rpm given as Hz?) — check --rpm/--shaft-hz and --fs")
+            "the shaft speed is too high for this rate (rpm given as Hz?) — check shaft_speed_hz and fs_hz")
     return tuple(
         f"{FAULT_LABELS.get(k, k)} = {v:.4g} Hz is above Nyquist ({nyq:.4g} Hz): "
         f"{k.replace('_', ' ')} faults cannot be identified in this record"

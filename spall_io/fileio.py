@@ -27,7 +27,7 @@ def check_writable(path, *, force: bool = False) -> Path:
     """
     path = Path(path)
     if path.exists() and not force:
-        raise OutputError(f"{path} exists; use --force to overwrite it or choose another --out")
+        raise OutputError(f"{path} exists; use force=True to overwrite it or choose another path")
     if path.exists() and path.is_dir():
         raise OutputError(f"{path} is a folder; give a file name")
     parent = path.parent if str(path.parent) else Path(".")

@@ -11,7 +11,7 @@ Rules
   a CWRU npz file name, a spall sidecar) is used when the caller gives none; a given value that
   differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall_core.errors.InputFileError`
   naming both values.
-* No rate anywhere is an error telling the user to pass ``--fs``. A missing shaft speed is not an
+* No rate anywhere is an error telling the caller to pass ``fs_hz``. A missing shaft speed is not an
   error here (``shaft_speed_hz=None``); :mod:`diagnostics.validation` decides whether the analysis
   needs it.
 * Channel and column indices are 0-based (``column=-1`` is the last column).
@@ -300,8 +300,8 @@ def _check_positive(name, value):
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a positive number") from None
     if not (math.isfinite(v) and v > 0):
-        fix = {"fs_hz": "the sampling rate (--fs HZ)",
-               "shaft_speed_hz": "the running shaft's speed (--rpm RPM or --shaft-hz HZ); a stopped or "
+        fix = {"fs_hz": "the sampling rate (fs_hz=HZ)",
+               "shaft_speed_hz": "the running shaft's speed (shaft_speed_hz=HZ); a stopped or "
                                  "reversed shaft gives no fault frequency"}.get(name, "a positive value")
         raise ParameterError(f"{name}={value!r} must be a positive finite number: give {fix}")
     return v
@@ -362,7 +362,7 @@ def _as_vector(arr, *, name, channel, path, what="array"):
     n_ch = a.shape[axis]
     if channel is None:
         raise InputFileError(f"{what} {name!r} has {n_ch} channels (shape {a.shape}); pass "
-                             f"--channel 0..{n_ch - 1}", path=path)
+                             f"channel=0..{n_ch - 1}", path=path)
     if not -n_ch <= channel < n_ch:
         raise ParameterError(f"channel={channel} out of range: {what} {name!r} has {n_ch} channels "
                              f"(0..{n_ch - 1})")
@@ -408,7 +408,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
     for v, src in file_fs:
         if not (math.isfinite(v) and v > 0):
             raise InputFileError(f"the file states an impossible sampling rate {v!r} Hz ({src}); "
-                                 "pass --fs to override after fixing the file", path=path)
+                                 "pass fs_hz to override after fixing the file", path=path)
     for (v1, s1), (v2, s2) in itertools.pairwise(file_fs):
         if not _agree(v1, v2):
             raise InputFileError(f"the file's rates disagree: {v1:g} Hz ({s1}) vs {v2:g} Hz ({s2})",
@@ -418,7 +418,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
             if not _agree(fs_hz, v):
                 raise InputFileError(
                     f"given fs {fs_hz:g} Hz disagrees with {v:g} Hz from {src} by "
-                    f"{abs(fs_hz - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop --fs or fix it", path=path)
+                    f"{abs(fs_hz - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop fs_hz or fix it", path=path)
         fs, fs_source = fs_hz, "given"
         extra = f" (file: {file_fs[0][0]:g} Hz from {file_fs[0][1]}, agrees)" if file_fs else ""
         info.append(f"fs = {fs:g} Hz as given{extra}")
@@ -426,7 +426,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
         fs, fs_source = file_fs[0]
         info.append(f"fs = {fs:g} Hz from {fs_source}")
     else:
-        raise InputFileError("the file does not state its sampling rate; pass --fs HZ (fs_hz=...)",
+        raise InputFileError("the file does not state its sampling rate; pass fs_hz=HZ",
                              path=path)
 
     # shaft speed: a non-positive file value is dropped (with a note), not fatal
@@ -444,7 +444,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
                 raise InputFileError(
                     f"given shaft speed {shaft_speed_hz:g} Hz ({shaft_speed_hz * 60:g} rpm) disagrees with "
                     f"{v:g} Hz ({v * 60:g} rpm) from {src} by {abs(shaft_speed_hz - v) / v:.1%} "
-                    f"(> {AGREEMENT_RTOL:.0%}); drop --rpm/--shaft-hz or fix it", path=path)
+                    f"(> {AGREEMENT_RTOL:.0%}); drop shaft_speed_hz or fix it", path=path)
         speed, speed_source = shaft_speed_hz, "given"
         info.append(f"shaft speed = {speed:g} Hz ({speed * 60:g} rpm) as given")
     elif file_speed:
@@ -452,7 +452,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
         info.append(f"shaft speed = {speed:g} Hz ({speed * 60:g} rpm) from {speed_source}")
     else:
         speed, speed_source = None, None
-        info.append("shaft speed not stated by the file; pass --rpm or --shaft-hz")
+        info.append("shaft speed not stated by the file; pass shaft_speed_hz=HZ")
 
     # bearing
     if user_bearing is not None:
@@ -792,7 +792,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
             raise InputFileError("no numeric signal column besides the time/index columns", path=path)
         else:
             raise InputFileError(f"several signal columns {[labels[i] for i in candidates]}; pick one "
-                                 "with --column NAME|INDEX", path=path)
+                                 "with column=NAME|INDEX", path=path)
     probe_time = time_idx is None and sig_idx != 0 and 0 in numeric_cols and 0 not in index_cols
     parse = {sig_idx}
     if time_idx is not None:
@@ -815,7 +815,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         elif tentative:
             raise InputFileError(
                 f"several signal columns {[labels[i] for i in candidates]} (column {labels[0]!r} is not "
-                f"a time column: it {problem[0]}); pick one with --column NAME|INDEX", path=path)
+                f"a time column: it {problem[0]}); pick one with column=NAME|INDEX", path=path)
     if time_idx is not None:
         with np.errstate(over="ignore"):
             t = data[time_idx] * time_scale
@@ -823,7 +823,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         if problem is not None:
             msg, row = problem
             raise InputFileError(f"time column {labels[time_idx]!r} {msg}; fix the time column or "
-                                 "drop it and pass --fs", path=path,
+                                 "drop it and pass fs_hz", path=path,
                                  line=_row_line(path, encoding, first_data_line, row))
         fs_list.append((fs_t, f"time column {labels[time_idx]!r}"))
         info.append(f"time column {labels[time_idx]!r}"
@@ -948,7 +948,7 @@ def _read_wav(path: Path, *, column, channel, max_samples) -> _Raw:
                 raise ParameterError(f"column={column!r} and channel={channel} disagree; use channel")
             channel = int(column)
         else:
-            raise ParameterError(f"column={column!r}: WAV channels are chosen by index (--channel N)")
+            raise ParameterError(f"column={column!r}: WAV channels are chosen by index (channel=N)")
     size = path.stat().st_size
     with _open_binary(path) as fh:
         riff = fh.read(12)
@@ -1007,7 +1007,7 @@ def _read_wav(path: Path, *, column, channel, max_samples) -> _Raw:
             raise InputFileError(f"{n_frames} samples per channel, above the {max_samples} limit; split the "
                                  "recording", path=path)
         if n_ch > 1 and channel is None:
-            raise InputFileError(f"WAV has {n_ch} channels; choose one with --channel 0..{n_ch - 1}",
+            raise InputFileError(f"WAV has {n_ch} channels; choose one with channel=0..{n_ch - 1}",
                                  path=path)
         if channel is not None and not -n_ch <= channel < n_ch:
             raise ParameterError(f"channel={channel} out of range: the WAV has {n_ch} channel(s) "
@@ -1131,7 +1131,7 @@ def _read_mat(path: Path, *, column, channel, max_samples) -> _Raw:
         name = vectors[0]
     else:
         raise InputFileError("no CWRU (X###_DE_time) or MFPT (struct 'bearing') variables and no single "
-                             f"signal vector; the file has: {have}; pick one with --column NAME", path=path)
+                             f"signal vector; the file has: {have}; pick one with column=NAME", path=path)
     fs_vars = [n for n in _FS_NAMES if n in shapes and int(np.prod(shapes[n][0])) == 1]
     mat = load([name, *fs_vars[:1]])
     arr = mat.get(name)
@@ -1173,7 +1173,7 @@ def _read_cwru_mat(path, cwru, shapes, load, *, column, channel, have) -> _Raw:
             names = with_rpm if len(with_rpm) == 1 else names
         if len(names) > 1:
             raise InputFileError(f"several CWRU {sensor} records {sorted(names)}; pick one with "
-                                 "--column NAME", path=path)
+                                 "column=NAME", path=path)
         name = names[0]
         number = cwru[name].group(1)
     rpm_name = f"X{number}RPM"
@@ -1193,7 +1193,8 @@ def _read_cwru_mat(path, cwru, shapes, load, *, column, channel, have) -> _Raw:
         fs.append((rate[0], rate[1]))
         info.append(f"CWRU rate {rate[0]:g} Hz inferred from {rate[1]} (CWRU .mat files do not store it)")
     g = get_bearing("6205")
-    info.append("CWRU drive-end bearing SKF 6205 assumed (fan-end faults are on a 6203: pass --bearing)")
+    info.append("CWRU drive-end bearing SKF 6205 assumed "
+                "(fan-end faults are on a 6203: pass bearing=PATH.json)")
     return _Raw(signal=x, channel=chan, format="mat", fs=fs, speed=speed,
                 bearing=(g, "CWRU layout"), units=None, sample_format=dtype, info=info)
 
@@ -1289,7 +1290,7 @@ def _read_npz(path: Path, *, column, channel, max_samples) -> _Raw:
         key = "acceleration_m_s2"
     else:
         raise InputFileError(f"cannot tell which array is the signal; it has: {have}; pick one with "
-                             "--column KEY", path=path)
+                             "column=KEY", path=path)
     if size(key) > max_samples:
         raise InputFileError(f"array {key!r} has shape {shapes[key][0]}, above the {max_samples}-sample "
                              "limit; split the record", path=path)
@@ -1331,6 +1332,6 @@ def _read_npz(path: Path, *, column, channel, max_samples) -> _Raw:
         if m is None or m.group(3) == "DE":
             bearing = (get_bearing("6205"), "CWRU layout (drive-end SKF 6205)")
         else:
-            info.append("CWRU fan-end fault (6203 bearing): pass --bearing")
+            info.append("CWRU fan-end fault (6203 bearing): pass bearing=PATH.json")
     return _Raw(signal=x, channel=chan, format="npz", fs=fs, speed=speed, bearing=bearing,
                 units="m/s^2" if key == "acceleration_m_s2" else None, sample_format=dtype, info=info)

@@ -139,7 +139,7 @@ FILE_CASES = {
     "time_disagrees_with_fs": (lambda d: _csv(d, "tfs.csv", _with_time(rig_like(512))), {"fs_hz": 12000.0},
                                InputFileError, r"given fs 12000 Hz disagrees with 15360 Hz from time column"),
     "wav_several_channels": (_stereo_wav, {}, InputFileError,
-                             r"WAV has 2 channels; choose one with --channel 0\.\.1"),
+                             r"WAV has 2 channels; choose one with channel=0\.\.1"),
     "wav_truncated": (_truncated_wav, {}, InputFileError, r"truncated WAV: the header promises \d+ bytes"),
     "mat_without_variables": (_mat_without_variables, {"fs_hz": FS}, InputFileError,
                               r"no CWRU \(X###_DE_time\) or MFPT .* foo 1x3 double, bar 1x5 double"),
@@ -149,14 +149,14 @@ FILE_CASES = {
     "inf_in_file": (lambda d: _csv(d, "inf.csv", _one_column([0.1, math.inf, 0.2])), {"fs_hz": FS},
                     SignalError, r"first at index 1 \(value inf\)"),
     "no_rate": (lambda d: _csv(d, "norate.csv", _one_column(rig_like(64))), {}, InputFileError,
-                r"does not state its sampling rate; pass --fs HZ"),
+                r"does not state its sampling rate; pass fs_hz=HZ"),
     "zero_speed_given": (lambda d: _csv(d, "ok0.csv", _one_column(rig_like(64))),
                          {"fs_hz": FS, "shaft_speed_hz": 0.0}, ParameterError,
                          r"shaft_speed_hz=0\.0 must be a positive finite number: give the running "
                          r"shaft's speed"),
     "negative_speed_given": (lambda d: _csv(d, "okn.csv", _one_column(rig_like(64))),
                              {"fs_hz": FS, "shaft_speed_hz": -25.0}, ParameterError,
-                             r"--rpm RPM or --shaft-hz HZ"),
+                             r"\(shaft_speed_hz=HZ\)"),
     "unknown_bearing_given": (lambda d: _csv(d, "okb.csv", _one_column(rig_like(64))),
                               {"fs_hz": FS, "bearing": "6308"}, ParameterError,
                               r"unknown bearing '6308'; choose"),
@@ -302,7 +302,7 @@ def test_the_width_does_not_depend_on_the_amplitude_scale(spall_2mm, spall_2mm_w
 # --------------------------------------------------------------------------------------------
 # operating data
 @pytest.mark.parametrize(("kw", "cls", "match"), [
-    ({"shaft_speed_hz": None}, ParameterError, r"no shaft speed: .* pass --rpm RPM or --shaft-hz HZ"),
+    ({"shaft_speed_hz": None}, ParameterError, r"no shaft speed: .* pass shaft_speed_hz=HZ"),
     ({"shaft_speed_hz": 0.0}, ParameterError, r"shaft speed 0 Hz must be > 0 \(a stopped or reversed shaft"),
     ({"shaft_speed_hz": -25.0}, ParameterError, r"shaft speed -25 Hz must be > 0"),
     ({"shaft_speed_hz": math.nan}, ParameterError, r"shaft_speed_hz=nan must be finite"),
@@ -314,8 +314,8 @@ def test_the_width_does_not_depend_on_the_amplitude_scale(spall_2mm, spall_2mm_w
     ({"shaft_speed_hz": 1500.0}, ParameterError,
      r"fs/2 = 7680 Hz is below 10 × BPFO = 4\.539e\+04 Hz .* record at fs >= 90783 Hz"),
     ({"bearing": "6308"}, ParameterError, r"unknown bearing '6308'; choose one of 6205, 6307, mfpt"),
-    ({"bearing": None}, ParameterError, r"no bearing: pass --bearing 6307\|6205\|mfpt\|PATH\.json"),
-    ({"fs_hz": None}, ParameterError, r"no sampling rate: pass --fs HZ"),
+    ({"bearing": None}, ParameterError, r"no bearing: pass bearing=6307\|6205\|mfpt\|PATH\.json"),
+    ({"fs_hz": None}, ParameterError, r"no sampling rate: pass fs_hz=HZ"),
 ])
 def test_impossible_operating_data(kw, cls, match):
     fs = kw.pop("fs_hz", FS)
@@ -435,7 +435,7 @@ def _leftovers(folder: Path) -> list[str]:
 def test_existing_output_is_refused_unless_forced(tmp_path):
     p = tmp_path / "out.csv"
     p.write_text("old")
-    with pytest.raises(OutputError, match=r"out\.csv exists; use --force to overwrite it"):
+    with pytest.raises(OutputError, match=r"out\.csv exists; use force=True to overwrite it"):
         check_writable(p)
     assert check_writable(p, force=True) == p
     with pytest.raises(OutputError, match=r"is a folder; give a file name"):

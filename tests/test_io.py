@@ -112,7 +112,7 @@ def test_csv_decimal_comma_with_semicolons(tmp_path):
 
 def test_csv_single_column_needs_fs(tmp_path):
     p = _write_csv(tmp_path / "one.csv", [(f"{v:.6f}",) for v in _sine(100)])
-    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass --fs"):
+    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs_hz"):
         load_recording(p)
     rec = load_recording(p, fs_hz=5000)
     assert rec.fs_hz == 5000.0 and rec.fs_source == "given" and rec.channel == 0
@@ -148,7 +148,7 @@ def test_csv_column_given_as_text_index_or_numeric_name(tmp_path):
 def test_csv_index_column_is_not_time(tmp_path):
     rows = [(i, f"{v:.6f}") for i, v in enumerate(_sine(100))]
     p = _write_csv(tmp_path / "idx.csv", rows, header=["sample", "value"])
-    with pytest.raises(InputFileError, match="pass --fs"):
+    with pytest.raises(InputFileError, match="pass fs_hz"):
         load_recording(p)
     assert load_recording(p, fs_hz=1000).channel == "value"
 
@@ -420,7 +420,7 @@ def test_wav_several_channels_needs_channel(tmp_path):
     data = np.stack([np.arange(10), -np.arange(10)], axis=1) * 100
     p = tmp_path / "st.wav"
     p.write_bytes(_wav_bytes(data, rate=8000, bits=16, n_ch=2))
-    with pytest.raises(InputFileError, match=r"WAV has 2 channels; choose one with --channel 0\.\.1"):
+    with pytest.raises(InputFileError, match=r"WAV has 2 channels; choose one with channel=0\.\.1"):
         load_recording(p)
     np.testing.assert_array_equal(load_recording(p, channel=1).signal, -np.arange(10) * 100 / 32768)
     np.testing.assert_array_equal(load_recording(p, column="0").signal, np.arange(10) * 100 / 32768)
@@ -499,7 +499,7 @@ def test_npz_key_choice_and_errors(tmp_path):
     assert rec.shaft_speed_hz == 25.0 and rec.speed_source == "npz key 'rpm' = 1500 rpm"
     with pytest.raises(InputFileError, match=r"key 'c' not in the file; it has: a "):
         load_recording(p, fs_hz=100, column="c")
-    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass --fs"):
+    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs_hz"):
         load_recording(p, column="a")
 
 
@@ -508,7 +508,7 @@ def test_npz_two_d_needs_channel(tmp_path):
     data = np.stack([np.arange(20.0), -np.arange(20.0), np.ones(20)], axis=1)
     np.savez(p, data=data)
     with pytest.raises(InputFileError, match=r"array 'data' has 3 channels "
-                                             r"\(shape \(20, 3\)\); pass --channel 0\.\.2"):
+                                             r"\(shape \(20, 3\)\); pass channel=0\.\.2"):
         load_recording(p, fs_hz=100)
     rec = load_recording(p, fs_hz=100, channel=1)
     np.testing.assert_array_equal(rec.signal, -np.arange(20.0))
@@ -576,7 +576,7 @@ def test_npz_cwru_name_gives_rate_speed_bearing(tmp_path, name, fs, rpm):
 def test_npz_cwru_name_needs_cwru_keys(tmp_path):
     p = tmp_path / "1797_OR@6_21_DE12.npz"
     np.savez(p, signal=np.arange(10.0))
-    with pytest.raises(InputFileError, match="pass --fs"):
+    with pytest.raises(InputFileError, match="pass fs_hz"):
         load_recording(p)
 
 
@@ -606,7 +606,7 @@ def test_mat_cwru_layout(tmp_path):
 def test_mat_cwru_without_rate_needs_fs(tmp_path):
     p = tmp_path / "x.mat"
     scipy.io.savemat(p, {"X105_DE_time": _sine(30)[:, None]})
-    with pytest.raises(InputFileError, match="does not state its sampling rate; pass --fs"):
+    with pytest.raises(InputFileError, match="does not state its sampling rate; pass fs_hz"):
         load_recording(p)
     rec = load_recording(p, fs_hz=12000)
     assert rec.shaft_speed_hz is None

@@ -62,7 +62,7 @@ def test_write_record_formats_and_sidecar(tmp_path, rec, fmt):
 
 def test_write_record_refuses_to_clobber(tmp_path, rec):
     write_record(rec, tmp_path / "r.npz")
-    with pytest.raises(OutputError, match="exists; use --force"):
+    with pytest.raises(OutputError, match="exists; use force=True"):
         write_record(rec, tmp_path / "r.npz")
     (tmp_path / "r.npz").unlink()
     with pytest.raises(OutputError, match=r"r\.json exists"):  # the sidecar alone also blocks

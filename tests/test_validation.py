@@ -85,7 +85,7 @@ def test_too_short_for_three_fault_periods():
 
 # ---- operating data --------------------------------------------------------------------------
 @pytest.mark.parametrize(("speed", "match"), [
-    (None, r"no shaft speed: the file does not state it; pass --rpm RPM or --shaft-hz HZ"),
+    (None, r"no shaft speed: the file does not state it; pass shaft_speed_hz=HZ"),
     (0.0, r"shaft speed 0 Hz must be > 0"),
     (-25.0, r"shaft speed -25 Hz must be > 0"),
     (float("inf"), r"shaft_speed_hz=inf must be finite"),
@@ -98,7 +98,7 @@ def test_speed_branches(speed, match):
         validate_record(_record(), FS, shaft_speed_hz=speed, bearing="6307")
 
 
-@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass --fs"),
+@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass fs_hz"),
                                            (0, r"fs_hz=0 must be a positive"),
                                            ("x", r"fs_hz='x' must be a number")])
 def test_fs_branches(fs, match):
@@ -132,7 +132,7 @@ def test_rate_cannot_resolve_fault_band():
 def test_bearing_branches(tmp_path):
     assert check_bearing("6205") is CATALOG["6205"]
     assert check_bearing(B6307) is B6307
-    with pytest.raises(ParameterError, match=r"no bearing: pass --bearing 6307\|6205\|mfpt\|PATH\.json"):
+    with pytest.raises(ParameterError, match=r"no bearing: pass bearing=6307\|6205\|mfpt\|PATH\.json"):
         check_bearing(None)
     with pytest.raises(ParameterError, match=r"unknown bearing '6999'; choose one of"):
         check_bearing("6999")

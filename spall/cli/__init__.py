@@ -20,6 +20,7 @@ import os
 import sys
 import warnings
 
+from spall.cli._flags import to_flags
 from spall_core import __version__
 from spall_core.errors import SpallError, SpallWarning
 
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     except SpallError as exc:
         if args.debug:
             raise
-        print(f"spall {args.command}: error: {exc}", file=sys.stderr)
+        print(f"spall {args.command}: error: {to_flags(str(exc))}", file=sys.stderr)
         return getattr(args, "user_error_exit", 1)
     except KeyboardInterrupt:
         print(f"spall {args.command}: interrupted", file=sys.stderr)

@@ -8,6 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
+from spall.cli._flags import to_flags
 from spall_core.errors import OutputError, SpallError
 
 logger = logging.getLogger(__name__)
@@ -76,7 +77,7 @@ def _one(path, args, pipeline):
         bearing=args.bearing,
     )
     for line in rec.info:
-        logger.info("%s: %s", path, line)
+        logger.info("%s: %s", path, to_flags(line))
     if rec.shaft_speed_hz is None:
         raise SpallError(f"{path}: no shaft speed in the file; give --rpm or --shaft-hz")
     if rec.bearing is None:
@@ -131,7 +132,7 @@ def run(args) -> int:
         except SpallError as exc:
             if args.debug:
                 raise
-            msg = str(exc)
+            msg = to_flags(str(exc))
             print(
                 f"spall diagnose: error: {msg}"
                 if str(path) in msg
