@@ -59,7 +59,7 @@ def kurtogram_figure(diag) -> Figure:
     ax = fig.subplots()
     band = diag.stages.get("band")
     kg = getattr(band, "kurtogram", None)
-    km = getattr(kg, "kurtosis", None)
+    km = getattr(kg, "kurtosis_map", None)
     if km is None:
         ax.text(0.5, 0.5, "no kurtogram", ha="center", transform=ax.transAxes)
         return fig
