@@ -80,7 +80,7 @@ def test_find_passages_on_a_jittered_pulse_train():
     truth = 150 + period * np.arange(38) + rng.normal(0, 1.5, 38)
     x = np.zeros(8192)
     x[np.round(truth).astype(int)] = 1.0
-    found = find_passages(x, period_samples=period, slip_tolerance=0.03)
+    found = find_passages(x, period_samples=period, passage_jitter=0.03)
     nearest = found[np.argmin(np.abs(found[None, :] - truth[:, None]), axis=1)]
     np.testing.assert_allclose(nearest, truth, atol=1.6)  # ±1 of the 3-sample energy smoothing
 
@@ -169,18 +169,70 @@ def test_too_few_passages_is_a_signal_error():
         locate_events(rec.signal[:500], rec.fs_hz, fault_frequency_hz=rec.bpfo_hz)
 
 
-@pytest.mark.parametrize(
-    ("kwargs", "match"),
-    [
-        ({"highpass_fractions": (0.3, 0.2)}, "timing band must satisfy"),
-        ({"lowpass_fractions": (0.38, 0.6)}, "timing band must satisfy"),
-        ({"max_angle_fraction": 1.5}, r"max_angle_fraction=1.5 must be in \(0, 1\)"),
-        ({"invert_resonance": "maybe"}, "invert_resonance='maybe'; choose one of"),
-    ],
-)
-def test_settings_are_validated(kwargs, match):
-    with pytest.raises(ParameterError, match=match):
-        EventSettings(**kwargs)
+# one bad value per field: each is refused at construction, under its own name
+BAD_SETTINGS = [
+    ("highpass_fractions", (0.3, 0.2)),
+    ("highpass_fractions", (0.24,)),
+    ("highpass_fractions", (0.0, 0.29)),
+    ("lowpass_fractions", (0.38, 0.6)),
+    ("lowpass_fractions", (0.2, 0.45)),
+    ("lowpass_fractions", (0.32, 0.45)),  # bug 2: below the default refining band (0.29, 0.33)
+    ("max_angle_fraction", 1.5),
+    ("max_angle_fraction", 0.0),
+    ("fit_margin_samples", 0.5),
+    ("fit_margin_samples", float("nan")),
+    ("refine_highpass_fractions", (0.33, 0.29)),
+    ("refine_highpass_fractions", (0.30, 0.40)),
+    ("refine_min_samples", -1.0),
+    ("passage_jitter", 0.7),
+    ("passage_jitter", -0.01),
+    ("invert_resonance", "maybe"),
+    ("outlier_k", 0.0),
+    ("outlier_k", "3"),
+    ("n_bootstrap", 1),
+    ("n_bootstrap", 200.5),
+    ("seed", -1),
+    ("seed", True),
+    ("resonance_q_min", -3.0),
+    ("resonance_q_min", float("inf")),
+]
+
+
+@pytest.mark.parametrize(("name", "value"), BAD_SETTINGS)
+def test_every_settings_field_is_validated(name, value):
+    with pytest.raises(ParameterError) as info:
+        EventSettings(**{name: value})
+    # the message names the field the user set (for the band pair: both edges of the conflict)
+    named = "timing band" if name in ("highpass_fractions", "lowpass_fractions") else name
+    assert name in str(info.value) or named in str(info.value)
+
+
+def test_every_settings_field_has_a_bad_value_tested():
+    import dataclasses
+
+    assert {f.name for f in dataclasses.fields(EventSettings)} == {name for name, _ in BAD_SETTINGS}
+
+
+def test_bug2_lowpass_below_the_refining_band_is_refused_up_front():
+    # was accepted, then failed deep inside with a ParameterError about the internal refining band
+    with pytest.raises(ParameterError, match=r"lowpass_fractions=\(0\.32, 0\.45\)"):
+        EventSettings(lowpass_fractions=(0.32, 0.45))
+    # without the refining pass the same low-pass is a valid timing band, and it works
+    s = EventSettings(lowpass_fractions=(0.32, 0.45), refine_highpass_fractions=None)
+    rec = _sim(2.0)
+    ev = locate_events(rec.signal, rec.fs_hz, fault_frequency_hz=rec.bpfo_hz, settings=s)
+    assert ev.n_passages >= 3
+
+
+@pytest.mark.parametrize("mode", ["always", "auto", "never"])
+def test_bug3_too_short_record_raises_signal_error_in_every_mode(mode):
+    # two fault periods at 0 dB: no reading can be fitted and the spectrum shows no resonance to
+    # invert; with "always" the stage returned nothing and the caller raised an AttributeError
+    rec = _sim(2.0, 0.0)
+    n = int(2 * rec.fs_hz / rec.bpfo_hz)
+    with pytest.raises(SignalError, match="complete fault passages"):
+        locate_events(rec.signal[:n], rec.fs_hz, fault_frequency_hz=rec.bpfo_hz,
+                      settings=EventSettings(invert_resonance=mode))
 
 
 def test_fault_frequency_is_validated():

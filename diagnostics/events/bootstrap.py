@@ -1,0 +1,72 @@
+"""Step 6 — the bootstrap: T_AB's sampling distribution from re-averaged, re-fitted templates.
+
+Passages whose T_AB disagrees with the others (robust MAD rule) are dropped and the template re-fitted
+on the agreeing ones; templates re-averaged from passages drawn with replacement are re-fitted by a
+few batched Gauss–Newton steps from that solution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from diagnostics.events.fit import TwoEventFit, _gauss_newton
+from diagnostics.events.influence import Influence, reject_outliers
+from diagnostics.events.passages import MIN_PASSAGES
+from diagnostics.events.settings import EventSettings
+
+__all__ = ["Bootstrap", "bootstrap_t_ab"]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Bootstrap:
+    """The template fit on the inlier passages and the bootstrap T_AB (samples)."""
+
+    t_a: float
+    t_b: float
+    inliers: np.ndarray
+    t_ab: np.ndarray
+    notes: tuple[str, ...] = ()
+
+
+def bootstrap_t_ab(fit: TwoEventFit, influence: Influence, settings: EventSettings) -> Bootstrap:
+    """Drop the outlying passages, re-fit the template on the others and bootstrap its T_AB."""
+    n_pass = fit.windows.shape[0]
+    inliers = reject_outliers(influence.t_b - influence.t_a, k=settings.outlier_k)
+    if inliers.sum() < MIN_PASSAGES:  # too few agree to call the rest outliers: keep them all
+        inliers = np.ones(n_pass, bool)
+    w_lo, w_hi = fit.window
+    nn = np.arange(w_lo, w_hi, dtype=float)
+    seg_windows = fit.windows[:, w_lo:w_hi]
+    t_a, t_b, notes = fit.t_a, fit.t_b, ()
+    if not inliers.all():
+        # the fit on the agreeing passages only
+        t_a, t_b = _gauss_newton(seg_windows[inliers].mean(axis=0), nn, fit.pulse, t_a, t_b)
+        notes = (f"{int((~inliers).sum())} of {n_pass} passages dropped as outliers",)
+    boot = _bootstrap_t_ab(seg_windows[inliers], nn, fit.pulse, t_a, t_b, n_boot=settings.n_bootstrap,
+                           rng=settings.seed)
+    return Bootstrap(t_a=t_a, t_b=t_b, inliers=inliers, t_ab=boot, notes=notes)
+
+
+def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
+    """T_AB (samples) of bootstrap templates: passages resampled with replacement, each re-fitted by a
+    few (batched) Gauss–Newton steps from the template solution."""
+    gen = np.random.default_rng(rng)
+    k = windows.shape[0]
+    tpl = windows[gen.integers(0, k, size=(int(n_boot), k))].mean(axis=1)
+    ta = np.full(tpl.shape[0], float(t_a))
+    tb = np.full(tpl.shape[0], float(t_b))
+    for _ in range(n_iter):
+        pa, pb = pulse(n[None, :] - ta[:, None]), pulse(n[None, :] - tb[:, None])
+        da, db = pulse.derivative(n[None, :] - ta[:, None]), pulse.derivative(n[None, :] - tb[:, None])
+        d = np.stack([pa, pb], axis=2)
+        coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
+                               np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]
+        resid = tpl - np.einsum("bwi,bi->bw", d, coef)
+        jac = np.stack([pa, pb, -coef[:, :1] * da, -coef[:, 1:] * db], axis=2)
+        jtj = np.einsum("bwi,bwj->bij", jac, jac) + 1e-12 * np.eye(4)
+        step = np.linalg.solve(jtj, np.einsum("bwi,bw->bi", jac, resid)[..., None])[..., 0]
+        scale = np.minimum(1.0, 1.0 / np.maximum(np.abs(step[:, 2:]).max(axis=1), 1e-12))
+        ta, tb = ta + scale * step[:, 2], tb + scale * step[:, 3]
+    return tb - ta

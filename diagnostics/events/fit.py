@@ -1,0 +1,285 @@
+"""Step 4 — the two-event fit on the averaged passage: B, then A, then both jointly.
+
+B is the strongest pulse near the aligned exit. A is anchored at the broadband onset of the passage
+(a variance change point, then the earliest downward step of comparable height that explains most of
+the local variance) and fitted in the timing signal within ±1.5 samples of it; both onsets are then
+fitted jointly by variable projection (Gauss–Newton; ``y(n) = a·p(n − tA) + b·p(n − tB)``,
+amplitudes linear, onsets continuous). When T_AB is long enough a second pass in a narrower band
+further above the modes refines them (the trap at L ≈ 1 mm).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from diagnostics.events.passages import Passages, _windows, average
+from diagnostics.events.settings import EventSettings
+from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
+from spall_core.errors import SignalError
+
+__all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
+
+#: B is searched within ±8 samples of the aligned exit (the alignment's own residual is ~1 sample),
+#: on a grid of ±4 samples by 1/4 sample around the envelope's maximum.
+EXIT_SEARCH_HALF = 8
+EXIT_GRID_HALF, EXIT_GRID_STEP = 4.0, 0.25
+#: Samples kept between the longest interval searched and the window start (onset-scan room).
+ENTRY_LEAD = 6
+#: High-pass (2nd order, fraction of Nyquist) under the change-point search: removes the slow
+#: pedestal mode, keeps the broadband activity the entry starts.
+ACTIVITY_HIGHPASS = 0.03
+#: Coarse onset grid: ±8 samples around the change point and the last 6 samples before B (a small
+#: spall's A sits there), by 1/4 sample, ending 0.75 sample before B (two pulses closer than that
+#: are one pulse).
+ONSET_HALF, ONSET_BEFORE_B, ONSET_STEP, MIN_SEPARATION = 8.0, 6.0, 0.25, 0.75
+#: Fine entry grid: ±1.5 samples around the coarse onset by 1/8 sample.
+ENTRY_HALF, ENTRY_STEP = 1.5, 0.125
+#: The joint fit may move A or B at most this far from the scan (samples) — beyond it the fit has
+#: left the events; the refining pass, which starts from the fit, at most half as far.
+MAX_MOVE, MAX_MOVE_REFINE = 3.0, 1.5
+#: Gauss–Newton iterations of the joint fit (converged to < 1e-3 sample from a scan start).
+N_GAUSS_NEWTON = 8
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class TwoEventFit:
+    """A and B fitted on the averaged passage (template samples).
+
+    ``y``, ``windows``, ``template``, ``noise_rms`` and ``pulse`` are those of the timing band the
+    fit was finally made in (the refining band when it was used).
+    """
+
+    t_a: float
+    t_b: float
+    amp_a: float
+    amp_b: float
+    window: tuple[int, int]
+    t_onset: float
+    onset_share: float
+    pulse: StepPulse
+    y: np.ndarray
+    windows: np.ndarray
+    template: np.ndarray
+    noise_rms: float
+    notes: tuple[str, ...] = ()
+
+    @property
+    def coef(self) -> np.ndarray:
+        return np.array([self.amp_a, self.amp_b])
+
+
+def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> TwoEventFit:
+    """B, A and their joint fit on the template of ``passages`` (timing signal ``y``)."""
+    notes = []
+    template, template_raw, pre = passages.template, passages.template_raw, passages.pre
+    pulse = step_pulse(settings)
+    step = lowpass_step(settings)
+    n = np.arange(passages.length, dtype=float)
+    # B: the strongest pulse near the aligned exit
+    env = np.abs(signal.hilbert(template))
+    half = EXIT_SEARCH_HALF
+    b_c = float(np.argmax(env[pre - half:pre + half + 1]) + pre - half)
+    exit_grid = np.arange(b_c - EXIT_GRID_HALF, b_c + EXIT_GRID_HALF + 0.01, EXIT_GRID_STEP)
+    _, t_b0, amp_b = _single_scan(template, n, pulse, exit_grid)
+    if t_b0 is None:
+        raise SignalError("no exit pulse could be fitted in the averaged passage")
+    # A: where the passage's broadband activity starts, of the opposite sign
+    t_max = settings.max_angle_fraction * period
+    lo = int(max(2, t_b0 - t_max - ENTRY_LEAD))
+    activity = signal.sosfiltfilt(signal.butter(2, ACTIVITY_HIGHPASS, "highpass", output="sos"), template_raw)
+    cp = lo + _change_point(activity[lo:int(t_b0)])
+    # coarse entry: the downward band-limited step in the averaged record around where the activity
+    # starts, and right before B (for a small spall A sits there)
+    onset_grid = np.union1d(
+        np.arange(max(lo, cp - ONSET_HALF), min(t_b0 - MIN_SEPARATION, cp + ONSET_HALF) + 1e-9, ONSET_STEP),
+        np.arange(max(lo, t_b0 - ONSET_BEFORE_B), t_b0 - MIN_SEPARATION + 1e-9, ONSET_STEP))
+    t_on, onset_share = _onset_scan(template_raw, n, step, onset_grid, sign=-np.sign(amp_b))
+    if t_on is None:
+        t_on = float(cp)
+        notes.append("no entry step found where the passage's activity starts")
+    entry_grid = np.arange(max(lo, t_on - ENTRY_HALF), min(t_b0 - MIN_SEPARATION, t_on + ENTRY_HALF) + 1e-9,
+                           ENTRY_STEP)
+    t_a0, _ = _scan_entry(template, n, pulse, t_b0, amp_b, entry_grid, settings)
+    if t_a0 is None:
+        raise SignalError("no entry pulse of the opposite sign to the exit pulse")
+    t_a, t_b, coef, window = _fit_pair(template, pulse, t_a0, t_b0, settings.fit_margin_samples,
+                                       max_move=MAX_MOVE)
+    if (t_a, t_b) == (t_a0, t_b0):
+        notes.append("joint fit moved far from the scan; kept the scan values")
+    return TwoEventFit(t_a=t_a, t_b=t_b, amp_a=float(coef[0]), amp_b=float(coef[1]), window=window,
+                       t_onset=t_on, onset_share=onset_share, pulse=pulse, y=y, windows=passages.windows,
+                       template=template, noise_rms=passages.noise_rms, notes=tuple(notes))
+
+
+def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: EventSettings) -> TwoEventFit:
+    """Second pass in ``refine_highpass_fractions`` when T_AB is at least ``refine_min_samples``.
+
+    The first pass has placed A and B, so the longer pulse of the narrower band no longer risks a
+    wrong lobe, and less of the ringing A excites leaks under B. ``fit`` comes back unchanged when
+    the pass is off, too short, or moves the events too far.
+    """
+    if settings.refine_highpass_fractions is None or (fit.t_b - fit.t_a) < settings.refine_min_samples:
+        return fit
+    refine = EventSettings(highpass_fractions=settings.refine_highpass_fractions,
+                           lowpass_fractions=settings.lowpass_fractions, refine_highpass_fractions=None)
+    y2 = timing_signal(source, fs, settings=refine)
+    windows2 = _windows(y2, passages.anchors - passages.pre, passages.length)
+    pulse2 = step_pulse(refine)
+    t_a2, t_b2, coef2, window2 = _fit_pair(windows2.mean(axis=0), pulse2, fit.t_a, fit.t_b,
+                                           settings.fit_margin_samples, max_move=MAX_MOVE_REFINE)
+    if (t_a2, t_b2) == (fit.t_a, fit.t_b):
+        return fit
+    template, noise_rms = average(windows2)
+    return dataclasses.replace(fit, t_a=t_a2, t_b=t_b2, amp_a=float(coef2[0]), amp_b=float(coef2[1]),
+                               window=window2, pulse=pulse2, y=y2, windows=windows2, template=template,
+                               noise_rms=noise_rms)
+
+
+def fit_residual(fit: TwoEventFit) -> float:
+    """Share of the fit window's energy the two-pulse model leaves unexplained, beyond the template's
+    own noise (≈ 0 when the model holds)."""
+    w_lo, w_hi = fit.window
+    nn = np.arange(w_lo, w_hi, dtype=float)
+    seg = fit.template[w_lo:w_hi]
+    rss = _pair_rss(seg, nn, fit.pulse, fit.t_a, fit.t_b)[0]
+    return float((rss - seg.size * fit.noise_rms**2) / max(seg @ seg, 1e-300))
+
+
+# ---------------------------------------------------------------------------------------------------
+# the pieces
+def _change_point(y):
+    """Index where the variance of ``y`` changes most (maximum-likelihood two-segment split)."""
+    n = y.size
+    if n < 6:
+        return n // 2
+    c1 = np.cumsum(y * y)
+    total = c1[-1]
+    k = np.arange(2, n - 2)
+    v1 = c1[k - 1] / k
+    v2 = (total - c1[k - 1]) / (n - k)
+    eps = 1e-12 * (total / n + 1e-300)
+    cost = k * np.log(v1 + eps) + (n - k) * np.log(v2 + eps)
+    # only a rise in activity marks an entry
+    cost = np.where(v2 > v1, cost, np.inf)
+    if not np.isfinite(cost).any():
+        return n // 2
+    return int(k[np.argmin(cost)])
+
+
+def _pair_design(pulse, n, t_a, t_b):
+    """Columns ``p(n − tA), p(n − tB)``: the two steps of one passage."""
+    return np.column_stack([pulse(n - t_a), pulse(n - t_b)])
+
+
+def _pair_rss(y, n, pulse, t_a, t_b):
+    m = _pair_design(pulse, n, t_a, t_b)
+    coef, *_ = np.linalg.lstsq(m, y, rcond=None)
+    r = y - m @ coef
+    return float(r @ r), coef
+
+
+def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
+    """Best single pulse position on ``grid`` (largest explained energy), optionally of one sign."""
+    best = (0.0, None, 0.0)
+    for t in grid:
+        m = np.abs(n - t) < half
+        v = pulse(n[m] - t)
+        vv = v @ v
+        if vv <= 0:
+            continue
+        a = (y[m] @ v) / vv
+        if sign is not None and np.sign(a) != sign:
+            continue
+        gain = a * (y[m] @ v)
+        if gain > best[0]:
+            best = (gain, float(t), float(a))
+    return best
+
+
+def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
+    """Coarse onset of a band-limited step of the given sign.
+
+    Over a short window reaching mostly before the onset (where the passage is still quiet), compare
+    "linear background" with "linear background + step at t" by the share of the window's variance the
+    step explains. Ringing later in the passage can look like a step over a few samples, but the entry
+    is the *first* place where one appears: the earliest local maximum within ``keep`` of the best share
+    — among steps at least ``min_height`` of the largest well-explained one (the share is scale-free, so
+    a small noise dip in a quiet stretch must not pass for the entry).
+    """
+    shares = np.zeros(len(grid))
+    heights = np.zeros(len(grid))
+    for i, t in enumerate(grid):
+        m = (n > t - before) & (n < t + after)
+        if m.sum() < 5:
+            continue
+        base = np.column_stack([np.ones(m.sum()), n[m] - t])
+        full = np.column_stack([base, step(n[m] - t)])
+        c0, *_ = np.linalg.lstsq(base, y[m], rcond=None)
+        c1, *_ = np.linalg.lstsq(full, y[m], rcond=None)
+        r0 = y[m] - base @ c0
+        r1 = y[m] - full @ c1
+        if np.sign(c1[2]) == sign:
+            shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+            heights[i] = abs(c1[2])
+    if not shares.any():
+        return None, 0.0
+    good = shares >= 0.5 * shares.max()
+    tall = heights >= min_height * heights[good].max()
+    padded = np.r_[-1.0, shares, -1.0]
+    local = (shares >= padded[:-2]) & (shares >= padded[2:])
+    peaks = np.flatnonzero(local & tall & (shares >= keep * shares[tall].max()))
+    if peaks.size == 0:
+        peaks = np.flatnonzero(tall)
+    return float(grid[peaks[0]]), float(shares[peaks[0]])
+
+
+def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
+    """Joint least-squares onsets of the two pulses near (t_a0, t_b0) (Gauss–Newton; the amplitudes
+    are linear and solved at every step, i.e. variable projection).
+
+    Returns ``t_a, t_b, amplitudes, (lo, hi)`` with the window used; the start values come back when
+    the optimum moves more than ``max_move`` samples (a sign the fit left the events).
+    """
+    n = np.arange(template.size, dtype=float)
+    lo = max(0, int(t_a0 - margin))
+    hi = min(template.size, int(t_b0 + margin) + 1)
+    nn, yy = n[lo:hi], template[lo:hi]
+
+    t_a, t_b = _gauss_newton(yy, nn, pulse, float(t_a0), float(t_b0), n_iter=N_GAUSS_NEWTON)
+    if abs(t_a - t_a0) > max_move or abs(t_b - t_b0) > max_move or t_b <= t_a:
+        t_a, t_b = float(t_a0), float(t_b0)
+    _, coef = _pair_rss(yy, nn, pulse, t_a, t_b)
+    return t_a, t_b, coef, (lo, hi)
+
+
+def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
+    """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
+    for _ in range(n_iter):
+        design = _pair_design(pulse, n, t_a, t_b)
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        jac = np.column_stack([design, -coef[0] * pulse.derivative(n - t_a),
+                               -coef[1] * pulse.derivative(n - t_b)])
+        step, *_ = np.linalg.lstsq(jac, y - design @ coef, rcond=None)
+        # a step larger than a sample means the linearisation is not to be trusted: damp it
+        scale = min(1.0, 1.0 / max(abs(step[2]), abs(step[3]), 1e-12))
+        t_a, t_b = t_a + scale * step[2], t_b + scale * step[3]
+    return float(t_a), float(t_b)
+
+
+def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
+    """Entry onset on ``grid``: two-pulse fit (B re-fitted) of least RSS whose A has B's opposite sign."""
+    best = (math.inf, None, 0.0)
+    for t_a in grid:
+        m = (n > t_a - settings.fit_margin_samples) & (n < t_b + settings.fit_margin_samples)
+        r, coef = _pair_rss(y[m], n[m], pulse, t_a, t_b)
+        a, b = coef[0], coef[1]
+        # compare windows of different length by the RSS per sample
+        r /= m.sum()
+        if np.sign(a) == -np.sign(amp_b) and np.sign(b) == np.sign(amp_b) and r < best[0]:
+            best = (r, float(t_a), float(a))
+    return best[1], best[2]

@@ -1,0 +1,272 @@
+"""Step 2 — passages: fold the timing energy at the fault period, align the passages, average them.
+
+The timing signal's energy is folded at the measured fault period; each passage's exit pulse is
+located near its predicted time (tolerating slip), and passages are aligned to sub-sample precision
+by cross-correlating the band-passed record, envelope first, then waveform, with the running
+average. Slip moves a passage as a whole and leaves its A→B interval exact, so the average keeps
+sharp pulses while noise drops by √N.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import fft as sfft
+from scipy import signal
+
+from diagnostics.events.settings import EventSettings
+from spall_core.errors import SignalError
+
+__all__ = [
+    "MIN_PASSAGES",
+    "Passages",
+    "average",
+    "find_passages",
+    "fold_align_average",
+    "other_pulse_groups",
+    "robust_period",
+]
+
+#: Fewest complete passages the stage works with (an average, a scatter and a bootstrap need three).
+MIN_PASSAGES = 3
+#: The passage window starts this fraction of a period before the exit pulse (a spall spans at most
+#: half a period, ``EventSettings.max_angle_fraction``, plus room for the entry's onset scan).
+PRE_FRACTION = 0.6
+#: Samples kept clear of the record's ends around every window (the band-limited fractional shift of
+#: :func:`_windows` reads 16 samples beyond the window, the filters' edge effects a few more).
+EDGE_MARGIN_SAMPLES = 24
+#: Alignment band (4th-order Butterworth, fractions of Nyquist): everything but the slow drift and
+#: the top of the band, so the ringing the steps excite carries the correlation at low SNR.
+ALIGN_BAND = (0.05, 0.8)
+#: Smallest alignment search (samples), whatever the jitter setting.
+MIN_ALIGN_LAG = 3
+#: Folded-energy smoothing (bins) and the peak-distance of pulse groups (bins).
+FOLD_SMOOTH_BINS = 5
+PEAK_DISTANCE_BINS = 6
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Passages:
+    """Aligned passages of one reading of the record.
+
+    Attributes
+    ----------
+    anchors : ndarray
+        Aligned exit position of each passage, samples (window sample ``pre`` sits there).
+    pre, length : int
+        Window start before the anchor and window length, samples.
+    windows, raw_windows : ndarray, shape (n_passages, length)
+        The aligned windows of the timing signal and of the record.
+    template, template_raw : ndarray
+        Their averages.
+    noise_rms : float
+        Per-sample noise of ``template`` (passage scatter / √N).
+    """
+
+    anchors: np.ndarray
+    pre: int
+    length: int
+    windows: np.ndarray
+    raw_windows: np.ndarray
+    template: np.ndarray
+    template_raw: np.ndarray
+    noise_rms: float
+
+    @property
+    def n(self) -> int:
+        return int(self.anchors.size)
+
+
+def average(windows):
+    """Template (mean of the windows) and its per-sample noise (scatter / √N)."""
+    template = windows.mean(axis=0)
+    n_pass = windows.shape[0]
+    scatter = windows - template
+    noise_rms = float(np.sqrt(np.mean(scatter**2) * n_pass / max(n_pass - 1, 1)) / math.sqrt(n_pass))
+    return template, noise_rms
+
+
+def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
+    """Find, align and average the complete passages of ``source`` (timing signal ``y``).
+
+    Raises
+    ------
+    SignalError
+        Fewer than :data:`MIN_PASSAGES` complete passages, before or after alignment.
+    """
+    pre = math.ceil(PRE_FRACTION * period)
+    length = math.ceil(period)
+
+    def complete(a):
+        edge = EDGE_MARGIN_SAMPLES
+        return a[(a - pre - edge >= 0) & (a - pre + length + edge <= source.size)]
+
+    anchors = complete(find_passages(y, period_samples=period, passage_jitter=settings.passage_jitter))
+    if anchors.size < MIN_PASSAGES:
+        raise SignalError(
+            f"only {anchors.size} complete fault passages in {source.size} samples (period {period:.1f} "
+            f"samples); need >= {MIN_PASSAGES} — use a longer record"
+        )
+    max_lag = int(max(MIN_ALIGN_LAG, math.ceil(settings.passage_jitter * period)))
+    align_band = signal.butter(4, list(ALIGN_BAND), "bandpass", output="sos")
+    anchors = complete(_align(signal.sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
+    if anchors.size < MIN_PASSAGES:
+        raise SignalError(f"fewer than {MIN_PASSAGES} passages survive alignment; use a longer record")
+    windows = _windows(y, anchors - pre, length)
+    raw_windows = _windows(source, anchors - pre, length)
+    template, noise_rms = average(windows)
+    return Passages(anchors=anchors, pre=pre, length=length, windows=windows, raw_windows=raw_windows,
+                    template=template, template_raw=raw_windows.mean(axis=0), noise_rms=noise_rms)
+
+
+def _windows(y, starts, length, pad=16):
+    """Rows ``y[s : s + length]`` for fractional starts ``s`` (band-limited FFT shift, batched)."""
+    starts = np.asarray(starts, float)
+    i = np.floor(starts).astype(int)
+    frac = starts - i
+    span = length + 2 * pad
+    padded = np.pad(y, (span, span))
+    idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
+    seg = padded[np.clip(idx, 0, padded.size - 1)]
+    n_fft = sfft.next_fast_len(2 * span, real=True)
+    spec = sfft.rfft(seg, n_fft, axis=1)
+    spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
+    return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
+
+
+def _xcorr_lags(windows, ref, max_lag):
+    """Sub-sample lag of each row of ``windows`` maximising its cross-correlation with ``ref``."""
+    w = windows - windows.mean(axis=1, keepdims=True)
+    r = ref - ref.mean()
+    size = w.shape[1]
+    n_fft = sfft.next_fast_len(2 * size, real=True)
+    c = sfft.irfft(sfft.rfft(w, n_fft, axis=1) * np.conj(sfft.rfft(r, n_fft))[None, :], n_fft, axis=1)
+    # lags -max_lag..max_lag: negative lags wrap to the end
+    c = np.concatenate([c[:, n_fft - max_lag:], c[:, :max_lag + 1]], axis=1)
+    j = np.argmax(c, axis=1)
+    rows = np.arange(c.shape[0])
+    inner = (j > 0) & (j < c.shape[1] - 1)
+    jj = np.clip(j, 1, c.shape[1] - 2)
+    y0, y1, y2 = c[rows, jj - 1], c[rows, jj], c[rows, jj + 1]
+    den = y0 - 2 * y1 + y2
+    frac = np.where(inner & (den < 0), 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
+    return j - max_lag + frac
+
+
+def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
+    """Predicted exit-pulse positions (samples) of every complete passage of the fault period.
+
+    The smoothed energy of the timing signal ``y`` is folded at the period; the densest phase marks the
+    exit pulses, and each passage's pulse is then looked for within ``passage_jitter`` (a fraction
+    of the period) around its prediction.
+
+    Returns
+    -------
+    (k,) float array of sample positions, increasing.
+    """
+    p = float(period_samples)
+    energy = np.convolve(y * y, np.ones(3) / 3, mode="same")
+    n_bins = max(round(p), 8)
+    phase = np.floor(np.mod(np.arange(y.size), p) / p * n_bins).astype(int) % n_bins
+    folded = np.bincount(phase, weights=energy, minlength=n_bins)
+    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
+                         mode="valid")
+    phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
+    reach = passage_jitter * p + 3.0
+    out = []
+    k = 0
+    while phi + k * p < y.size:
+        c = phi + k * p
+        lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
+        if hi - lo > 2:
+            out.append(lo + int(np.argmax(energy[lo:hi])))
+        k += 1
+    return np.asarray(out, dtype=float)
+
+
+def _align(y, anchors, pre, length, max_lag, n_iter=5):
+    """Refine anchors by cross-correlation with the running average of ``y``.
+
+    ``y`` is the record band-passed around its event energy (the ringing the steps excite carries most
+    of it, so this works at low SNR). The first passes correlate envelopes (no cycle ambiguity of the
+    ringing), then the waveform (wide enough to undo a one-cycle slip, then within ±3 samples). A
+    residual misalignment moves A and B of a passage together: it blurs the template but does not bias
+    T_AB.
+    """
+    anchors = np.asarray(anchors, float)
+    for it in range(n_iter):
+        windows = _windows(y, anchors - pre, length)
+        ref = windows.mean(axis=0)
+        if it < 2:
+            env = np.abs(signal.hilbert(windows, axis=1))
+            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else 3)
+        else:
+            # wide enough to undo a slip of one ringing cycle left by the envelope passes
+            lags = _xcorr_lags(windows, ref, max(max_lag, 10) if it < n_iter - 1 else 3)
+        anchors = anchors + lags
+    return anchors
+
+
+def _change_point(y):
+    """Index where the variance of ``y`` changes most (maximum-likelihood two-segment split)."""
+    n = y.size
+    if n < 6:
+        return n // 2
+    c1 = np.cumsum(y * y)
+    total = c1[-1]
+    k = np.arange(2, n - 2)
+    v1 = c1[k - 1] / k
+    v2 = (total - c1[k - 1]) / (n - k)
+    eps = 1e-12 * (total / n + 1e-300)
+    cost = k * np.log(v1 + eps) + (n - k) * np.log(v2 + eps)
+    # only a rise in activity marks an entry
+    cost = np.where(v2 > v1, cost, np.inf)
+    if not np.isfinite(cost).any():
+        return n // 2
+    return int(k[np.argmin(cost)])
+
+
+def other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25):
+    """Pulse groups elsewhere in the fault period than this passage's A and B.
+
+    The timing signal's energy is folded at the period (circularly, so a second defect near the ends of
+    the passage window is not missed), and peaks outside ``[A − 8, B + after_b]`` reaching
+    ``rel_height`` of the exit pulse's energy are counted.
+    """
+    n_bins = max(round(period), 8)
+    phase = np.mod(np.arange(y.size) - origin, period)
+    bins = np.minimum((phase / period * n_bins).astype(int), n_bins - 1)
+    counts = np.bincount(bins, minlength=n_bins)
+    folded = np.bincount(bins, weights=y * y, minlength=n_bins) / np.maximum(counts, 1)
+    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
+                         mode="valid")
+    centre = np.arange(n_bins) * period / n_bins
+    guard = (centre > t_a - 8) & (centre < t_b + after_b)
+    if not guard.any():
+        return 0
+    # above the noise floor (the median bin) by a share of the exit pulse, and beyond what averaging
+    # ~N noise samples per bin leaves as fluctuation (chi-square: relative sd sqrt(2/N), 5 sd)
+    floor = float(np.median(folded))
+    per_bin = max(float(np.median(counts)), 1.0)
+    level = max(floor + rel_height * (folded[guard].max() - floor), floor * (1 + 5 * np.sqrt(2 / per_bin)))
+    peaks, _ = signal.find_peaks(np.r_[folded, folded[:1]], height=level, distance=PEAK_DISTANCE_BINS)
+    peaks = peaks[peaks < n_bins]
+    return int(np.sum(~guard[peaks]))
+
+
+def robust_period(index, position, period):
+    """Slope of position on passage index (iteratively down-weighting slip outliers)."""
+    k = np.asarray(index, float)
+    t = np.asarray(position, float)
+    keep = np.ones(k.size, bool)
+    slope = period
+    for _ in range(3):
+        if keep.sum() < 3:
+            break
+        slope, icpt = np.polyfit(k[keep], t[keep], 1)
+        r = t - (slope * k + icpt)
+        mad = 1.4826 * np.median(np.abs(r[keep] - np.median(r[keep]))) + 1e-9
+        keep = np.abs(r) <= 4 * mad + 0.5
+    return float(slope)

@@ -1,0 +1,143 @@
+"""Step 1 — the timing signal: a zero-phase band filter under which a step becomes a known pulse.
+
+A step is the only part of the record whose spectrum reaches the top of the band with a ``1/f``
+slope; the ringing it excites is narrow-band and lower. The record is filtered, zero-phase in the FFT
+domain, by ``H(f) = HP(f)·LP(f)``: a raised-cosine high-pass that removes the modes and a
+raised-cosine low-pass that stands for the acquisition's anti-alias filter. A step of height J at
+time t0 then becomes ``J·p(t − t0)`` with ``p`` known exactly (:class:`StepPulse`), odd about t0, so
+the fit is free of filter delay.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import fft as sfft
+
+from diagnostics._checks import as_signal, check_fs
+from diagnostics.events.settings import EventSettings
+
+__all__ = ["StepPulse", "lowpass_step", "step_pulse", "timing_filter_response", "timing_signal"]
+
+#: Zero padding on each side of the record before the FFT filter (samples): longer than the timing
+#: pulse's support (±40 samples tabulated, the lobes decay within ~10), so no wrap-around reaches the
+#: record's ends.
+PAD_SAMPLES = 128
+#: Frequency points of the pulse integrals (cycles/sample): the raised-cosine edges are a few
+#: hundredths of fs wide, resolved by 1,500 points to far below the fit's sub-sample precision.
+N_PULSE_FREQUENCIES = 1500
+#: Lowest frequency of the low-pass step integral (cycles/sample): its ``1/ν`` kernel is singular at 0.
+LOWPASS_STEP_NU_MIN = 1e-4
+
+
+def _raised_cosine(nu, lo, hi):
+    """0 below ``lo``, 1 above ``hi``, a raised cosine between (``nu`` in cycles/sample)."""
+    r = np.clip((np.asarray(nu, float) - lo) / (hi - lo), 0.0, 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * r)
+
+
+def timing_filter_response(nu, settings: EventSettings):
+    """Real, zero-phase response ``H(ν) = HP(ν)·LP(ν)`` of the timing filter (ν in cycles/sample)."""
+    h0, h1 = settings.highpass_fractions
+    l0, l1 = settings.lowpass_fractions
+    nu = np.abs(np.asarray(nu, float))
+    return _raised_cosine(nu, h0, h1) * (1.0 - _raised_cosine(nu, l0, l1))
+
+
+def timing_signal(x, fs, *, settings: EventSettings | None = None):
+    """Zero-phase timing filter of a record (FFT domain, zero-padded against wrap-around).
+
+    Parameters
+    ----------
+    x : (n,) array
+    fs : float
+        Sampling rate, Hz (the filter is defined in fractions of it).
+    settings : EventSettings, optional
+    """
+    settings = EventSettings() if settings is None else settings
+    x = as_signal(x)
+    check_fs(fs)
+    pad = PAD_SAMPLES
+    n_fft = sfft.next_fast_len(x.size + 2 * pad, real=True)
+    y = np.zeros(n_fft)
+    y[pad:pad + x.size] = x - x.mean()
+    spec = sfft.rfft(y)
+    spec *= timing_filter_response(sfft.rfftfreq(n_fft), settings)
+    return sfft.irfft(spec, n_fft)[pad:pad + x.size]
+
+
+@dataclass(frozen=True, eq=False)
+class StepPulse:
+    """The timing filter's response to a unit step, tabulated on a fine grid (samples).
+
+    ``p(τ) = (1/π)·∫ H(ν)·sin(2πντ)/ν dν`` and ``p'(τ) = 2·∫ H(ν)·cos(2πντ) dν`` (τ in samples).
+    ``p`` is odd about the step time (the response to ``u(τ) − ½``; the high-pass removes the ½), a
+    short pulse whose zero crossing sits exactly at the step: no filter delay enters the timing.
+    """
+
+    tau: np.ndarray
+    value: np.ndarray
+    slope: np.ndarray
+    step: float
+
+    def __call__(self, t):
+        """``p(t)`` by linear interpolation (zero outside the table)."""
+        return self._interp(self.value, t)
+
+    def derivative(self, t, order: int = 1):
+        """``d^k p/dt^k`` (per sample^k) for ``order`` k in 1..3."""
+        return self._interp(self._derivatives[order - 1], t)
+
+    @functools.cached_property
+    def _derivatives(self):
+        d2 = np.gradient(self.slope, self.step)
+        return (self.slope, d2, np.gradient(d2, self.step))
+
+    def _interp(self, table, t):
+        t = np.asarray(t, float)
+        idx = (t - self.tau[0]) / self.step
+        i0 = np.floor(idx)
+        inside = (i0 >= 0) & (i0 < self.tau.size - 1)
+        i0 = np.where(inside, i0, 0).astype(int)
+        fr = idx - i0
+        out = table[i0] * (1.0 - fr) + table[i0 + 1] * fr
+        return np.where(inside, out, 0.0)
+
+
+@functools.lru_cache(maxsize=16)
+def _pulse_cached(hp, lp, half_samples, per_sample):
+    settings = EventSettings(highpass_fractions=hp, lowpass_fractions=lp, refine_highpass_fractions=None)
+    nu = np.linspace(hp[0], lp[1], N_PULSE_FREQUENCIES)
+    w = timing_filter_response(nu, settings) * np.gradient(nu)
+    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+    arg = 2.0 * np.pi * np.outer(tau, nu)
+    value = (np.sin(arg) @ (w / nu)) / np.pi
+    slope = 2.0 * (np.cos(arg) @ w)
+    for a in (tau, value, slope):
+        a.setflags(write=False)
+    return StepPulse(tau, value, slope, 1.0 / per_sample)
+
+
+def step_pulse(settings: EventSettings | None = None, *, half_samples: int = 40, per_sample: int = 64):
+    """The :class:`StepPulse` of a unit step through the timing filter of ``settings``."""
+    s = EventSettings() if settings is None else settings
+    return _pulse_cached(tuple(s.highpass_fractions), tuple(s.lowpass_fractions), half_samples, per_sample)
+
+
+@functools.lru_cache(maxsize=16)
+def _lowpass_step_cached(lp, half_samples, per_sample):
+    nu = np.linspace(LOWPASS_STEP_NU_MIN, lp[1], N_PULSE_FREQUENCIES)
+    w = (1.0 - _raised_cosine(nu, *lp)) * np.gradient(nu)
+    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+    value = 0.5 + (np.sin(2.0 * np.pi * np.outer(tau, nu)) @ (w / nu)) / np.pi
+    slope = 2.0 * (np.cos(2.0 * np.pi * np.outer(tau, nu)) @ w)
+    for a in (tau, value, slope):
+        a.setflags(write=False)
+    return StepPulse(tau, value, slope, 1.0 / per_sample)
+
+
+def lowpass_step(settings, *, half_samples=40, per_sample=64):
+    """Unit step through the low-pass part of the timing filter only (for coarse onsets)."""
+    return _lowpass_step_cached(tuple(settings.lowpass_fractions), half_samples, per_sample)
