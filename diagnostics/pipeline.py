@@ -20,6 +20,7 @@ from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, Passage
 from diagnostics.validation import clipping_near_events, validate_record
+from diagnostics.verdicts import Reason, VerdictPolicy
 from diagnostics.width import estimate_width
 from spall_core.errors import ParameterError, SignalError
 
@@ -49,9 +50,9 @@ class DiagnosisConfig:
     # denoise: a wavelet threshold rule ("universal", "sure", "bayes").
     deconvolution: str | None = None
     denoise: str | None = None
-    min_samples: float = 2.0
-    min_evidence: tuple[float, float] = (2.0, 6.0)
     model_floor_samples: float = 0.1
+    # every threshold of the width verdict (min_samples, min_evidence, ...): diagnostics.verdicts
+    verdicts: VerdictPolicy = field(default_factory=VerdictPolicy)
 
     def __post_init__(self):
         # options are checked here, before any work
@@ -132,9 +133,13 @@ class DiagnosisPipeline:
         empty = dict(n_passages=0, t_ab_s=None, t_ab_ci_s=None, width_mm=None, width_ci_mm=None,
                      resolvable=False, min_resolvable_width_mm=None)
         if fid.fault_type != "outer_race":
-            verdict = ("no bearing fault found" if fid.fault_type == "none"
-                       else f"{fid.fault_type.replace('_', ' ')} fault: no outer-race width")
-            return Diagnosis(**common, **empty, verdict=verdict, notes=tuple(notes),
+            kind = fid.fault_type.replace("_", " ")
+            if fid.fault_type == "none":
+                code, verdict = "no_fault", "No width: no bearing fault found"
+            else:
+                code = "not_outer_race"
+                verdict = f"No width: the fault found is {kind}, not an outer-race spall"
+            return Diagnosis(**common, **empty, verdict=verdict, verdict_code=code, notes=tuple(notes),
                              warnings=tuple(warnings), stages=stages)
         timing_input = sig
         if c.denoise is not None:
@@ -147,18 +152,19 @@ class DiagnosisPipeline:
             ev = locate_events(timing_input, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
         except SignalError as exc:
             notes.append(f"entry/exit events could not be fitted: {exc}")
-            verdict = "outer-race fault; entry/exit not resolved"
+            verdict = "No width: an outer-race fault, but its entry and exit events could not be found"
             if np.asarray(vr.clipped, bool).any():
                 verdict += " (clipped record: A/B timing near clipped samples is unreliable)"
-            return Diagnosis(**common, **empty, verdict=verdict,
+            return Diagnosis(**common, **empty, verdict=verdict, verdict_code="events_not_found",
                              notes=tuple(notes), warnings=tuple(warnings), stages=stages)
         stages["events"] = ev
         notes += list(ev.notes)
         reason = clipping_near_events(vr.clipped, np.r_[ev.t_entry_s, ev.t_exit_s], fs)
-        unreliable = [] if reason is None else [reason]
+        unreliable = () if reason is None else (
+            Reason(code="clipping", value=float(np.mean(vr.clipped)), limit=None, detail=reason),)
         w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
-                           min_samples=c.min_samples, model_floor_samples=c.model_floor_samples,
-                           min_evidence=c.min_evidence, unreliable=tuple(unreliable))
+                           model_floor_samples=c.model_floor_samples, policy=c.verdicts,
+                           unreliable=unreliable)
         stages["width"] = w
         if ev.secondary_events:
             warnings.append("more than one step group per passage: two defects? no width reported")
@@ -174,7 +180,8 @@ class DiagnosisPipeline:
             width_ci_mm=None if w.width_ci_m is None else (w.width_ci_m[0] * 1e3, w.width_ci_m[1] * 1e3),
             resolvable=w.resolvable, min_resolvable_width_mm=w.min_resolvable_width_m * 1e3,
             width_upper_bound_mm=None if w.width_bound_m is None else w.width_bound_m * 1e3,
-            passages=passages, verdict=w.verdict, notes=tuple(notes), warnings=tuple(warnings),
+            passages=passages, verdict=w.verdict, verdict_code=w.verdict_code, reasons=w.reasons,
+            notes=tuple(notes), warnings=tuple(warnings),
             stages=stages,
         )
 

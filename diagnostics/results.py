@@ -40,6 +40,8 @@ class Diagnosis:
     """What ``spall diagnose`` reports for one record.
 
     ``width_mm`` is None unless the fault is an outer-race spall whose entry and exit are resolved;
+    ``verdict_code`` and ``reasons`` (:class:`~diagnostics.verdicts.Reason`: code, value, limit) say why
+    in codes (:mod:`diagnostics.verdicts`), ``verdict`` in words;
     ``stages`` keeps every stage's output object (for plots and reports, not serialised).
     """
 
@@ -62,6 +64,8 @@ class Diagnosis:
     passages: tuple[Passage, ...] = ()
     width_upper_bound_mm: float | None = None
     verdict: str = ""
+    verdict_code: str = ""
+    reasons: tuple = ()
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
@@ -91,6 +95,8 @@ class Diagnosis:
             "width_upper_bound_mm": _f(self.width_upper_bound_mm),
             "passages": [{"t_entry_s": p.t_entry_s, "t_exit_s": p.t_exit_s} for p in self.passages],
             "verdict": self.verdict,
+            "verdict_code": self.verdict_code,
+            "reasons": [r.to_dict() for r in self.reasons],
             "notes": list(self.notes),
             "warnings": list(self.warnings),
             "settings": _jsonable(self.settings),

@@ -423,7 +423,7 @@ def test_inner_race_fault_is_reported_without_a_width():
     assert d.fault_type == "inner_race"
     assert d.fault_frequency_hz == pytest.approx(get_bearing("6307").bpfi_hz(SHAFT_HZ), rel=0.01)
     assert d.width_mm is None and d.width_ci_mm is None and not d.resolvable
-    assert "no outer-race width" in d.verdict
+    assert d.verdict_code == "not_outer_race" and d.reasons == ()
 
 
 # --------------------------------------------------------------------------------------------

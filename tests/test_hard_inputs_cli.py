@@ -85,9 +85,18 @@ def _argv_for(kwargs: dict) -> list[str]:
     return argv
 
 
+# the library names its parameters; the command line shows its flags instead (spall.cli._flags)
+CLI_MATCH = {
+    "negative_speed_given": r"\(--rpm RPM or --shaft-hz HZ\)",
+    "no_rate": "does not state its sampling rate; pass --fs HZ",
+    "wav_several_channels": r"WAV has 2 channels; choose one with --channel 0\.\.1",
+}
+
+
 @pytest.mark.parametrize("case", sorted(FILE_CASES))
 def test_bad_file_gives_one_line_and_exit_1(tmp_path, capsys, case):
     make, kwargs, _cls, match = FILE_CASES[case]
+    match = CLI_MATCH.get(case, match)
     path = make(tmp_path)
     before = files_in(tmp_path)
     rc, out, err = run(capsys, "diagnose", path, *_argv_for(kwargs))

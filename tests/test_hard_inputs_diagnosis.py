@@ -42,8 +42,9 @@ def test_clipped_record_does_not_claim_a_width_bound_it_cannot_support(spall_2mm
     lim = 0.3 * np.max(np.abs(x))
     d = diagnose(np.clip(x, -lim, lim), FS, shaft_speed_hz=SHAFT_HZ, bearing="6307")
     assert d.width_mm is None
-    assert "L <" not in d.verdict
-    assert "clipp" in d.verdict
+    assert d.width_upper_bound_mm is None and d.verdict_code in ("no_width", "events_not_found")
+    if d.verdict_code == "no_width":
+        assert "clipping" in {r.code for r in d.reasons}
 
 
 def test_integer_counts_note_reaches_the_user(tmp_path, capsys, spall_2mm):

@@ -97,7 +97,9 @@ def test_no_confident_wrong_width_where_the_evidence_is_weak(width_mm, snr_db, r
 def test_below_two_samples_is_reported_as_below_resolution():
     d = _diag(0.25)  # T_AB = 1.8 samples at 15,360 Hz
     assert not d.resolvable and d.width_mm is None
-    assert d.verdict.startswith("below resolution: L <")
+    assert d.verdict_code == "below_resolution" and d.width_upper_bound_mm is not None
+    assert "below_resolution" in {r.code for r in d.reasons}
+    assert "below_resolution" in [r["code"] for r in d.to_dict()["reasons"]]
     assert d.min_resolvable_width_mm == pytest.approx(0.2766, rel=0.01)  # 2 samples at 1500 rpm
 
 

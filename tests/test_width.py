@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from diagnostics.events import locate_events
+from diagnostics.verdicts import Reason
 from diagnostics.width import estimate_width, reject_outliers
 from spall_core.bearing import get_bearing, t_ab_to_width, width_to_t_ab
 
@@ -43,7 +44,7 @@ def test_reject_outliers_drops_far_values_only():
 def test_resolved_width_and_interval():
     rec, ev = _events_2mm()
     w = _estimate(ev)
-    assert w.resolvable and w.verdict.startswith("width 2.0")
+    assert w.resolvable and w.verdict_code == "width" and w.reasons == ()
     assert w.width_m == pytest.approx(2e-3, rel=0.01)
     assert w.width_ci_m[0] < 2e-3 < w.width_ci_m[1]
     # the interval is never narrower than the model-error floor (1.96 × 0.1 samples each side)
@@ -56,8 +57,10 @@ def test_weak_entry_is_not_separable_and_states_no_bound():
     _, ev = _events_2mm()
     w = _estimate(dataclasses.replace(ev, evidence_a=1.0))
     assert not w.resolvable and w.width_m is None and w.width_bound_m is None
-    assert w.verdict.startswith("below resolution: entry and exit not separable (weak steps")
-    assert "smallest width this record could resolve is 0.28 mm" in w.verdict
+    assert w.verdict_code == "not_separable"
+    (reason,) = w.reasons
+    assert reason.code == "too_noisy" and reason.value == pytest.approx(1.0 / 2.0) and reason.limit == 1.0
+    assert w.min_resolvable_width_m == pytest.approx(0.2766e-3, rel=0.01)
 
 
 def test_short_interval_with_a_clear_exit_gives_an_upper_bound():
@@ -66,26 +69,31 @@ def test_short_interval_with_a_clear_exit_gives_an_upper_bound():
     short = dataclasses.replace(ev, template_t_ab_s=1.5 / fs, t_ab_bootstrap_s=np.full(200, 1.5 / fs))
     w = _estimate(short)
     assert not w.resolvable and w.width_m is None
-    assert w.verdict.startswith("below resolution: L < 0.28 mm")
+    assert w.verdict_code == "below_resolution"
+    assert "below_resolution" in {r.code for r in w.reasons}
     assert w.width_bound_m == pytest.approx(w.min_resolvable_width_m, rel=0.05)
 
 
 @pytest.mark.parametrize(
     ("change", "match"),
     [
-        ({"fit_residual": 0.2}, "the two-step model leaves 20 % of the passage unexplained"),
-        ({"secondary_events": 1}, "a second defect"),
+        ({"fit_residual": 0.2}, ("model_misfit", 0.2, 0.03)),
+        ({"secondary_events": 1}, ("second_defect", 1.0, 0.0)),
     ],
 )
 def test_model_failures_give_no_width_and_no_bound(change, match):
     _, ev = _events_2mm()
     w = _estimate(dataclasses.replace(ev, **change))
-    assert w.verdict.startswith("no width: ") and match in w.verdict
+    assert w.verdict_code == "no_width"
+    assert [(r.code, r.value, r.limit) for r in w.reasons] == [match]
     assert w.width_m is None and w.width_bound_m is None
 
 
 def test_unreliable_timing_withholds_everything():
     _, ev = _events_2mm()
-    w = _estimate(ev, unreliable=("clipped record: A/B timing near clipped samples is unreliable",))
-    assert w.verdict.startswith("no width: clipped record")
+    clip = Reason(code="clipping", value=0.05, limit=None,
+                  detail="clipped record (5 % of samples in flat tops)")
+    w = _estimate(ev, unreliable=(clip,))
+    assert w.verdict_code == "no_width" and w.reasons == (clip,)
+    assert w.to_dict()["reasons"] == [{"code": "clipping", "value": 0.05, "limit": None}]
     assert w.width_m is None and w.width_bound_m is None and not w.resolvable
