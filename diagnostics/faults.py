@@ -294,6 +294,9 @@ class FaultIdentification:
     resolution_hz : float
         Record resolution fs/N.
     n_harmonics, slip_tolerance : as given.
+    ses_frequencies_hz, ses : ndarray or None
+        The squared-envelope spectrum this identification analysed (Hann window, zero-padded, scaled to
+        line amplitude; read-only), so figures and reports show what was decided on.
     """
 
     fault_type: str
@@ -310,6 +313,8 @@ class FaultIdentification:
     resolution_hz: float
     n_harmonics: int
     slip_tolerance: float
+    ses_frequencies_hz: np.ndarray | None = field(default=None, repr=False, compare=False)
+    ses: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {
@@ -328,6 +333,11 @@ class FaultIdentification:
             "n_harmonics": self.n_harmonics,
             "slip_tolerance": self.slip_tolerance,
         }
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _refine_peak(spec, k):
@@ -507,6 +517,8 @@ def identify_fault(
         "resolution_hz": native_df,
         "n_harmonics": n_h,
         "slip_tolerance": tol,
+        "ses_frequencies_hz": _readonly(np.arange(ses.size) * df),
+        "ses": _readonly(ses.copy()),
     }
     if scores[best] <= threshold_score:
         log.info(

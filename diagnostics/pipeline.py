@@ -18,7 +18,7 @@ from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
 from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
-from diagnostics.results import Diagnosis, Passage
+from diagnostics.results import Diagnosis, DiagnosisStages, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.verdicts import Reason, VerdictPolicy
 from diagnostics.width import estimate_width
@@ -140,7 +140,7 @@ class DiagnosisPipeline:
                 code = "not_outer_race"
                 verdict = f"No width: the fault found is {kind}, not an outer-race spall"
             return Diagnosis(**common, **empty, verdict=verdict, verdict_code=code, notes=tuple(notes),
-                             warnings=tuple(warnings), stages=stages)
+                             warnings=tuple(warnings), stages=DiagnosisStages(**stages))
         timing_input = sig
         if c.denoise is not None:
             timing_input = wavelet_denoise(timing_input, rule=c.denoise)
@@ -156,7 +156,7 @@ class DiagnosisPipeline:
             if np.asarray(vr.clipped, bool).any():
                 verdict += " (clipped record: A/B timing near clipped samples is unreliable)"
             return Diagnosis(**common, **empty, verdict=verdict, verdict_code="events_not_found",
-                             notes=tuple(notes), warnings=tuple(warnings), stages=stages)
+                             notes=tuple(notes), warnings=tuple(warnings), stages=DiagnosisStages(**stages))
         stages["events"] = ev
         notes += list(ev.notes)
         reason = clipping_near_events(vr.clipped, np.r_[ev.t_entry_s, ev.t_exit_s], fs)
@@ -182,7 +182,7 @@ class DiagnosisPipeline:
             width_upper_bound_mm=None if w.width_bound_m is None else w.width_bound_m * 1e3,
             passages=passages, verdict=w.verdict, verdict_code=w.verdict_code, reasons=w.reasons,
             notes=tuple(notes), warnings=tuple(warnings),
-            stages=stages,
+            stages=DiagnosisStages(**stages),
         )
 
 

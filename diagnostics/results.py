@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-__all__ = ["Diagnosis", "Passage"]
+__all__ = ["Diagnosis", "DiagnosisStages", "Passage"]
 
 
 def _f(v):
@@ -33,6 +33,44 @@ class Passage:
             "jump_exit": self.jump_exit,
             "inlier": self.inlier,
         }
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class DiagnosisStages:
+    """Every stage's output of one diagnosis (None: the stage did not run).
+
+    Attributes
+    ----------
+    validation : ValidationResult
+        The checked record, its fault frequencies and clipping mask (:mod:`diagnostics.validation`).
+    prewhitened : ndarray
+        The signal fault identification was run on (cepstrum pre-whitened, or the record itself).
+    band : BandSelection
+        The band chosen, with the kurtogram (:func:`diagnostics.kurtogram.select_band`).
+    fault : FaultIdentification
+        The fault type and frequency, with the squared-envelope spectrum analysed (``ses``).
+    denoised : ndarray
+        The wavelet-denoised record (``DiagnosisConfig.denoise``).
+    med : MEDResult
+        The minimum-entropy deconvolution (``DiagnosisConfig.deconvolution="med"``).
+    events : EventAnalysis
+        A and B of every passage (outer race only).
+    width : WidthEstimate
+        The combined T_AB, the width and the verdict.
+    """
+
+    validation: object | None = None
+    prewhitened: np.ndarray | None = None
+    band: object | None = None
+    fault: object | None = None
+    denoised: np.ndarray | None = None
+    med: object | None = None
+    events: object | None = None
+    width: object | None = None
+
+    def ran(self) -> tuple[str, ...]:
+        """Names of the stages that ran, in order."""
+        return tuple(f.name for f in fields(self) if getattr(self, f.name) is not None)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -69,7 +107,7 @@ class Diagnosis:
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
-    stages: dict = field(default_factory=dict, repr=False, compare=False)
+    stages: DiagnosisStages = field(default_factory=DiagnosisStages, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         """JSON-ready mapping: the keys of issue 3 plus ``verdict``, ``notes``, ``warnings``, ``settings``."""

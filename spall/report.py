@@ -703,13 +703,12 @@ def _rig_figures(sec: _Section, folder: Path, records: dict, kept, *, dpi: int) 
 
 def _stage_figures(sec: _Section, folder: Path, kept, *, dpi: int) -> None:
     """Kurtogram and squared-envelope spectrum from the stages the pipeline kept for one record."""
-    from diagnostics.envelope import squared_envelope_spectrum
     from spall.plots.paper import plot_kurtogram, plot_ses
 
     m, _rec, diag = kept
     d = diag.to_dict()
     label = f"L = {float(m['width_mm']):g} mm, {_condition(float(m['snr_db']), float(m['slip']))}"
-    band_sel = diag.stages.get("band")
+    band_sel = diag.stages.band
     if band_sel is None:
         sec.blocks.append(Notice(text="The pipeline kept no band-selection stage: no kurtogram figure."))
         return
@@ -719,10 +718,8 @@ def _stage_figures(sec: _Section, folder: Path, kept, *, dpi: int) -> None:
             f"The fast kurtogram of the pre-whitened {label} record (Antoni 2007). Dotted: the band of "
             f"maximum kurtosis; red: the band the pipeline selected by the prominence of the fault "
             f"harmonics ({band_sel.method}, {band[0]:.0f}–{band[1]:.0f} Hz).", dpi=dpi)
-    # the SES of the kept pre-whitened signal in the kept band: what fault identification looked at
-    fs = float(d["fs_hz"])
-    bp = None if band[0] <= 0 and band[1] >= fs / 2 else band
-    f_hz, ses = squared_envelope_spectrum(diag.stages["prewhitened"], fs, band_hz=bp)
+    # the SES fault identification analysed (pre-whitened signal, selected band), as it kept it
+    f_hz, ses = diag.stages.fault.ses_frequencies_hz, diag.stages.fault.ses
     _figure(sec, folder, "ses.png",
             plot_ses(f_hz, ses, fault_frequency_hz=d.get("fault_frequency_hz"),
                      expected_frequency_hz=d.get("expected_frequency_hz"),

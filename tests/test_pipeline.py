@@ -33,7 +33,8 @@ def test_json_keys_and_outer_race():
     assert out["fault_type"] == "outer_race"
     assert out["fault_frequency_hz"] == pytest.approx(_sim(2.0).bpfo_hz, rel=2e-3)
     assert out["n_passages"] == len(out["passages"])
-    assert "events" in d.stages and "band" in d.stages and "validation" in d.stages
+    assert {"validation", "prewhitened", "band", "fault", "events", "width"} <= set(d.stages.ran())
+    assert d.stages.fault.ses.size == d.stages.fault.ses_frequencies_hz.size > 0
 
 
 def test_small_spall_within_15_percent_and_interval_contains_truth():
@@ -110,7 +111,7 @@ def test_optional_conditioning_runs_and_is_kept(cfg):
     rec = _sim(2.0)
     d = DiagnosisPipeline(DiagnosisConfig(**cfg)).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0,
                                                      bearing="6307", warn=False)
-    assert ("med" if "deconvolution" in cfg else "denoised") in d.stages
+    assert ("med" if "deconvolution" in cfg else "denoised") in d.stages.ran()
     assert d.fault_type == "outer_race"
 
 

@@ -34,7 +34,7 @@ def test_kurtogram_figure_shows_the_records_kurtogram():
     images = []
     for width_m, seed, res in ((2e-3, 1, 15000.0), (3.5e-3, 2, 3500.0)):
         diag, _ = _diagnosis(width_m, seed, res)
-        kg = diag.stages["band"].kurtogram
+        kg = diag.stages.band.kurtogram
         fig = kurtogram_figure(diag)
         FigureCanvasAgg(fig)
         ax = fig.axes[0]
@@ -43,3 +43,16 @@ def test_kurtogram_figure_shows_the_records_kurtogram():
         images.append(_image(fig))
     assert images[0].shape == images[1].shape
     assert np.any(images[0] != images[1])
+
+
+def test_envelope_figure_shows_the_spectrum_fault_identification_analysed():
+    from spall.plots.diagnosis import envelope_figure
+
+    diag, rec = _diagnosis(2e-3, 1, 15000.0)
+    fault = diag.stages.fault
+    line = envelope_figure(diag, rec.signal).axes[0].lines[0]
+    n = line.get_xdata().size
+    assert n > 10
+    np.testing.assert_array_equal(line.get_xdata(), fault.ses_frequencies_hz[:n])
+    np.testing.assert_array_equal(line.get_ydata(), fault.ses[:n])
+    assert not fault.ses.flags.writeable

@@ -12,7 +12,7 @@ __all__ = ["envelope_figure", "kurtogram_figure", "passage_figure", "render_figu
 def passage_figure(diag, x) -> Figure:
     fig = Figure(figsize=(9, 5))
     ax = fig.subplots(2, 1, sharex=True)
-    ev = diag.stages.get("events")
+    ev = diag.stages.events
     fs = diag.fs_hz
     if ev is None or not diag.passages:
         ax[0].text(0.5, 0.5, "no entry/exit events (not an outer-race spall)", ha="center",
@@ -36,11 +36,14 @@ def passage_figure(diag, x) -> Figure:
 
 
 def envelope_figure(diag, x) -> Figure:
-    from diagnostics.envelope import squared_envelope_spectrum
-
     fig = Figure(figsize=(9, 4))
     ax = fig.subplots()
-    f, ses = squared_envelope_spectrum(np.asarray(x, float), diag.fs_hz, band_hz=diag.band_hz)
+    fault = diag.stages.fault
+    if fault is None or fault.ses is None:
+        ax.text(0.5, 0.5, "no squared-envelope spectrum", ha="center", transform=ax.transAxes)
+        return fig
+    # the spectrum fault identification analysed (not a recomputation)
+    f, ses = fault.ses_frequencies_hz, fault.ses
     ff = diag.fault_frequency_hz or diag.expected_frequency_hz or 0
     fmax = 6 * ff if ff else f[-1]
     m = f <= fmax
@@ -57,7 +60,7 @@ def envelope_figure(diag, x) -> Figure:
 def kurtogram_figure(diag) -> Figure:
     fig = Figure(figsize=(7, 4))
     ax = fig.subplots()
-    band = diag.stages.get("band")
+    band = diag.stages.band
     kg = getattr(band, "kurtogram", None)
     km = getattr(kg, "kurtosis_map", None)
     if km is None:
