@@ -86,8 +86,10 @@ def check_fs(fs, *, name: str = "fs") -> float:
     Raises
     ------
     ParameterError
-        Not a real number, not finite or not positive.
+        None (no rate known), not a real number, not finite or not positive.
     """
+    if fs is None:
+        raise ParameterError(f"no sampling rate: pass {name}=HZ")
     if isinstance(fs, bool) or not isinstance(fs, numbers.Real):
         raise ParameterError(f"{name}={fs!r} must be a real number of hertz (e.g. 15360.0)")
     value = float(fs)

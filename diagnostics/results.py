@@ -6,6 +6,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from spall_core.jsonsafe import json_safe
+
 __all__ = ["Diagnosis", "DiagnosisStages", "Passage"]
 
 
@@ -110,8 +112,9 @@ class Diagnosis:
     stages: DiagnosisStages = field(default_factory=DiagnosisStages, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        """JSON-ready mapping: the keys of issue 3 plus ``verdict``, ``notes``, ``warnings``, ``settings``."""
-        return {
+        """JSON-ready mapping: the keys of issue 3 plus ``verdict``, ``verdict_code``, ``reasons``, ``notes``,
+        ``warnings``, ``settings`` (strict JSON: NaN → null, ±inf → "inf"/"-inf")."""
+        return json_safe({
             "file": self.file,
             "fs_hz": float(self.fs_hz),
             "n_samples": int(self.n_samples),
@@ -137,8 +140,8 @@ class Diagnosis:
             "reasons": [r.to_dict() for r in self.reasons],
             "notes": list(self.notes),
             "warnings": list(self.warnings),
-            "settings": _jsonable(self.settings),
-        }
+            "settings": self.settings,
+        })
 
     def summary(self) -> str:
         """Short human summary (a few lines)."""
@@ -170,17 +173,3 @@ class Diagnosis:
         lines += [f"  warning: {w}" for w in self.warnings]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, complex):
-        return [obj.real, obj.imag]
-    return obj

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from diagnostics._checks import check_fs
 from spall_core.bearing import BearingGeometry, get_bearing
 from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
 
@@ -127,7 +128,7 @@ def check_duration(n_samples: int, fs_hz: float, *, fault_frequency_hz: float, n
     n_periods : float, default 3
         Minimum number of fault periods the record must span.
     """
-    fs = check_fs(fs_hz)
+    fs = check_fs(fs_hz, name="fs_hz")
     f = float(fault_frequency_hz)
     if not (math.isfinite(f) and f > 0):
         raise ParameterError(f"fault_frequency_hz={fault_frequency_hz!r} must be positive")
@@ -144,19 +145,6 @@ def check_duration(n_samples: int, fs_hz: float, *, fault_frequency_hz: float, n
 
 # --------------------------------------------------------------------------------------------
 # operating data
-def check_fs(fs_hz) -> float:
-    """Return the sampling rate as float; raise :class:`ParameterError` unless it is positive and finite."""
-    if fs_hz is None:
-        raise ParameterError("no sampling rate: pass fs_hz=HZ")
-    try:
-        fs = float(fs_hz)
-    except (TypeError, ValueError):
-        raise ParameterError(f"fs_hz={fs_hz!r} must be a number of hertz") from None
-    if not (math.isfinite(fs) and fs > 0):
-        raise ParameterError(f"fs_hz={fs_hz!r} must be a positive finite number of hertz")
-    return fs
-
-
 def check_speed(shaft_speed_hz) -> float:
     """Return the shaft speed (Hz); raise :class:`ParameterError` when it is missing, zero or negative."""
     if shaft_speed_hz is None:
@@ -210,7 +198,7 @@ def check_nyquist(fs_hz: float, fault_frequencies_hz: dict[str, float], *,
         One note per other fault line (BPFI, 2·BSF, ...) above Nyquist: that fault type cannot be
         identified in this record.
     """
-    fs = check_fs(fs_hz)
+    fs = check_fs(fs_hz, name="fs_hz")
     nyq = 0.5 * fs
     f = fault_frequencies_hz[fault]
     if f >= nyq:
@@ -230,7 +218,7 @@ def check_band_resolution(fs_hz: float, *, fault_frequency_hz: float, n_harmonic
     The band the impacts excite must lie above ``n_harmonics`` × the fault frequency (so the
     envelope carries them) and fs/2 must reach ``min_nyquist_hz`` (impact resonances are at kHz).
     """
-    fs = check_fs(fs_hz)
+    fs = check_fs(fs_hz, name="fs_hz")
     nyq = 0.5 * fs
     need = max(n_harmonics * float(fault_frequency_hz), float(min_nyquist_hz))
     if nyq < need:
@@ -355,7 +343,7 @@ def remove_offset(x, fs_hz: float, *, offset_ratio: float = 1.0, drift_ratio: fl
     not shift any event in time, so A/B timing is unaffected.
     """
     a = check_finite(x)
-    fs = check_fs(fs_hz)
+    fs = check_fs(fs_hz, name="fs_hz")
     n = a.size
     mean = float(a.mean())
     centred = a - mean
@@ -516,7 +504,7 @@ def validate_record(
     a = check_finite(x)
     check_length(a)
     check_not_constant(a)
-    fs = check_fs(fs_hz)
+    fs = check_fs(fs_hz, name="fs_hz")
     speed = check_speed(shaft_speed_hz)
     geometry = check_bearing(bearing)
     if fault not in FAULT_LABELS:

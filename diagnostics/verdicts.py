@@ -21,6 +21,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from spall_core.errors import ParameterError
+from spall_core.jsonsafe import json_safe
 
 __all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "VerdictPolicy", "judge",
            "verdict"]
@@ -53,10 +54,9 @@ class Reason:
         return self.code in SEPARATION_CODES
 
     def to_dict(self) -> dict:
-        def num(v):
-            return None if v is None or not math.isfinite(v) else float(v)
-
-        return {"code": self.code, "value": num(self.value), "limit": num(self.limit)}
+        """``{code, value, limit}`` (strict JSON: see :func:`spall_core.jsonsafe.json_safe`)."""
+        return json_safe({"code": self.code, "value": None if self.value is None else float(self.value),
+                          "limit": None if self.limit is None else float(self.limit)})
 
 
 @dataclass(frozen=True, kw_only=True)

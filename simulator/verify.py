@@ -40,7 +40,6 @@ __all__ = [
     "detect_passages",
     "find_kinks",
     "first_maximum_after",
-    "reproduce_table2",
 ]
 
 
@@ -259,53 +258,3 @@ def raw_passages(width_mm, *, shaft_speed_hz, fs_hz=983040.0, duration_s=0.018, 
         n_samples=round(duration_s * fs_hz),
     )
     return rec, detect_passages(rec.clean_signal, fs_hz)
-
-
-def reproduce_table2(
-    widths_mm=TABLE2_WIDTHS_MM,
-    *,
-    fs_hz: float = 983040.0,
-    shaft_speed_hz: float = 25.0,
-    duration_s: float = 0.018,
-    bearing="6307",
-) -> list[dict]:
-    """Table 2 of Cui et al. (2016) from noise-free raw simulations: A–B and B–C found in yb''.
-
-    Each width is simulated at ``fs_hz`` without anti-alias filter (``oversample=1``) for
-    ``duration_s`` (after the default settling), and A, B, C are found by :func:`detect_passages`.
-
-    Returns
-    -------
-    list of dict
-        Per width: ``width_mm``, ``theory_s`` (Δφd/ωc, exact asin), ``theory_small_angle_s``
-        (2L/D/ωc, the paper's form), ``ab_s`` and ``bc_s`` (means over the passages found),
-        ``ab_error_pct`` and ``bc_error_pct`` (relative to ``theory_s``), ``n_passages``,
-        ``ab_max_error_pct`` (worst passage).
-    """
-    from spall_core.bearing import get_bearing
-
-    g = get_bearing(bearing)
-    wc = float(g.cage_speed_rad_s(shaft_speed_hz))
-    rows = []
-    for width_mm in widths_mm:
-        rec, found = raw_passages(width_mm, shaft_speed_hz=shaft_speed_hz, fs_hz=fs_hz,
-                                  duration_s=duration_s, bearing=g)
-        if found.entries_s.size == 0:
-            raise SignalError(f"no complete passage found for L = {width_mm} mm; lengthen duration_s")
-        ab = float(np.mean(found.t_ab_s))
-        bc = float(np.mean(found.t_bc_s))
-        theory = rec.t_ab_s
-        rows.append(
-            {
-                "width_mm": float(width_mm),
-                "theory_s": theory,
-                "theory_small_angle_s": 2.0 * width_mm * 1e-3 / g.outer_race_diameter_m / wc,
-                "ab_s": ab,
-                "ab_error_pct": 100.0 * (ab - theory) / theory,
-                "ab_max_error_pct": float(100.0 * np.max(np.abs(found.t_ab_s - theory)) / theory),
-                "bc_s": bc,
-                "bc_error_pct": 100.0 * abs(bc - theory) / theory,
-                "n_passages": int(found.entries_s.size),
-            }
-        )
-    return rows

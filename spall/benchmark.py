@@ -48,7 +48,8 @@ from scipy import stats
 from spall.dataset import default_workers, read_manifest, run_pool
 from spall_core import __version__
 from spall_core.errors import InputFileError, SpallError
-from spall_io.fileio import check_writable, write_text_atomic
+from spall_core.jsonsafe import json_safe
+from spall_io.fileio import check_writable, sha256_file, write_text_atomic
 
 __all__ = [
     "FEATURES",
@@ -521,23 +522,6 @@ def _csv_text(rows: list[dict], columns: list[str]) -> str:
     return buf.getvalue()
 
 
-def _clean_json(obj):
-    """NaN -> None, ±inf -> "inf"/"-inf" (strict JSON)."""
-    if isinstance(obj, float):
-        if math.isnan(obj):
-            return None
-        if math.isinf(obj):
-            return "inf" if obj > 0 else "-inf"
-        return obj
-    if isinstance(obj, dict):
-        return {str(k): _clean_json(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean_json(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return _clean_json(obj.item())
-    return obj
-
-
 def _check_outputs(out: Path, names, *, force: bool) -> None:
     for name in names:
         check_writable(out / name, force=force)
@@ -663,7 +647,7 @@ def run_benchmark(
     write_text_atomic(
         out / "summary_cells.csv", _csv_text(by_cell, list(by_cell[0].keys())) if by_cell else ""
     )
-    write_text_atomic(out / "summary.json", json.dumps(_clean_json(summary), indent=2) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(json_safe(summary), indent=2) + "\n")
     write_text_atomic(out / "summary.md", _markdown(summary))
     from spall.plots.benchmark import plot_error_vs_snr, plot_error_vs_width, save_figure
 
@@ -834,7 +818,7 @@ def run_real_benchmark(
 
     ``names`` restricts the run to those recordings (:attr:`RealRecording.name`)."""
     from spall.realdata import data_dir as resolve_data_dir
-    from spall.realdata import find_recordings, sha256_of
+    from spall.realdata import find_recordings
 
     t0 = time.perf_counter()
     root = resolve_data_dir(data_dir)
@@ -879,7 +863,7 @@ def run_real_benchmark(
             "shaft_speed_hz": r.shaft_speed_hz,
             "fault_type_true": r.fault_type,
             "width_mm_nominal": None if r.width_m is None else r.width_m * 1e3,
-            "sha256_ok": sha256_of(path) == r.sha256,
+            "sha256_ok": sha256_file(path) == r.sha256,
             "status": d.get("status", "missing"),
             "message": d.get("message", ""),
             "warnings": d.get("warnings", ""),
@@ -955,7 +939,7 @@ def run_real_benchmark(
         "elapsed_s": time.perf_counter() - t0,
     }
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "real_results.json", json.dumps(_clean_json(result), indent=2) + "\n")
+    write_text_atomic(out / "real_results.json", json.dumps(json_safe(result), indent=2) + "\n")
     write_text_atomic(out / "real_summary.md", _real_markdown(result))
     return result
 
@@ -1001,4 +985,4 @@ def _real_markdown(res: dict) -> str:
 
 def save_json_atomic(path, obj) -> Path:
     """Strict JSON (NaN -> null) written atomically."""
-    return write_text_atomic(path, json.dumps(_clean_json(obj), indent=2) + "\n")
+    return write_text_atomic(path, json.dumps(json_safe(obj), indent=2) + "\n")

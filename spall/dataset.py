@@ -58,7 +58,7 @@ import numpy as np
 from spall_core import __version__
 from spall_core.bearing import BearingGeometry, get_bearing, width_to_t_ab
 from spall_core.errors import InputFileError, OutputError, ParameterError, RecipeError, SpallError
-from spall_io.fileio import write_text_atomic
+from spall_io.fileio import sha256_file, write_text_atomic
 
 __all__ = [
     "FORMATS",
@@ -913,14 +913,6 @@ def _readme(recipe: Recipe, fmt: str, specs: tuple[RecordSpec, ...], n_done: int
 # --------------------------------------------------------------------------------------------
 # Journal
 # --------------------------------------------------------------------------------------------
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def _read_journal(path: Path) -> list[dict]:
     """Parsed journal lines; a torn last line (kill during a write) is dropped."""
     if not path.exists():
@@ -974,8 +966,8 @@ def _generate_one(task: dict) -> dict:
             "file": task["file"],
             "sidecar": str(Path(side_path).relative_to(out)),
             "format": task["format"],
-            "sha256": _sha256(Path(data_path)),
-            "sidecar_sha256": _sha256(Path(side_path)),
+            "sha256": sha256_file(Path(data_path)),
+            "sidecar_sha256": sha256_file(Path(side_path)),
             "bytes": Path(data_path).stat().st_size,
             "cell": task["cell"],
             "replicate": task["replicate"],
@@ -1231,8 +1223,8 @@ def _check_done(out: Path, journal: list[dict], ids: set[str]) -> tuple[dict[str
             continue  # a duplicate line (harmless) or a row of another recipe
         try:
             ok = (
-                _sha256(out / row["file"]) == row["sha256"]
-                and _sha256(out / row["sidecar"]) == row["sidecar_sha256"]
+                sha256_file(out / row["file"]) == row["sha256"]
+                and sha256_file(out / row["sidecar"]) == row["sidecar_sha256"]
             )
         except (OSError, KeyError):
             ok = False
@@ -1493,7 +1485,7 @@ def verify_dataset(out_dir, *, recipe: Recipe | None = None, fmt: str | None = N
             if not p.is_file():
                 state = "missing"
                 break
-            if _sha256(p) != digest:
+            if sha256_file(p) != digest:
                 state = "corrupt"
         if state == "ok":
             n_ok += 1

@@ -15,7 +15,6 @@ The folder is ``$SPALL_DATA_DIR`` if set, else ``../shared/data`` beside the pro
 
 from __future__ import annotations
 
-import hashlib
 import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -323,11 +322,3 @@ def find_recordings(folder=None, *, benchmark_only: bool = True) -> list[tuple[R
     if not found:
         raise InputFileError("none of the CWRU/MFPT recordings of the built-in manifest are here", path=root)
     return found
-
-
-def sha256_of(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()

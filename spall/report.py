@@ -68,7 +68,8 @@ from spall.report_paper import (
 from spall.report_render import Figure, Heading, Notice, Para, Table, render_html, render_markdown
 from spall_core import __version__
 from spall_core.errors import OutputError, ParameterError, SpallError
-from spall_io.fileio import write_text_atomic
+from spall_core.jsonsafe import json_safe
+from spall_io.fileio import sha256_file, write_text_atomic
 
 __all__ = [
     "QUICK_ACCURACY_RECIPE",
@@ -160,19 +161,6 @@ def _condition(snr_db, slip) -> str:
     return f"{_snr_label(snr_db)}, slip {100 * float(slip):g} %"
 
 
-def _clean(obj):
-    """JSON-ready copy: NaN/inf floats -> None (inf SNR is written as the string "inf")."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 # --------------------------------------------------------------------------------------------
 # Provenance
 # --------------------------------------------------------------------------------------------
@@ -182,8 +170,8 @@ def project_root() -> Path:
 
 
 #: What :func:`source_tree_hash` covers, relative to the project root.
-SOURCE_GLOBS = ("spall/**/*.py", "simulator/**/*.py", "diagnostics/**/*.py", "datasets/*.toml",
-                "pyproject.toml")
+SOURCE_GLOBS = ("spall/**/*.py", "spall_core/**/*.py", "spall_io/**/*.py", "simulator/**/*.py",
+                "diagnostics/**/*.py", "datasets/*.toml", "pyproject.toml")
 
 
 def source_files(root=None) -> list[Path]:
@@ -208,7 +196,7 @@ def source_tree_hash(root=None) -> str:
     h = hashlib.sha256()
     for rel in source_files(root):
         h.update(rel.as_posix().encode() + b"\0")
-        h.update(hashlib.sha256((root / rel).read_bytes()).hexdigest().encode() + b"\n")
+        h.update(sha256_file(root / rel).encode() + b"\n")
     return h.hexdigest()
 
 
@@ -757,7 +745,7 @@ def section_accuracy(folder: Path, scratch: Path, *, recipe, embedded: bool, dat
                         + "; ".join(s.get("failures", [])[:3]))
             return sec
         _accuracy_blocks(sec, s, recipe=recipe, ds=ds, quick=embedded)
-        sec.results.update({"summary": _clean(s), "benchmark_s": bench.elapsed_s})
+        sec.results.update({"summary": json_safe(s), "benchmark_s": bench.elapsed_s})
         from spall.plots.paper import plot_accuracy
 
         _figure(sec, folder, "accuracy.png", plot_accuracy(s.get("by_width_snr", [])),
@@ -859,7 +847,7 @@ def section_real(folder: Path, scratch: Path, *, real_data_dir, workers) -> _Sec
                         + "; ".join(sorted({e["message"] for e in failed})[:3]))
             return sec
         _real_blocks(sec, res)
-        sec.results.update(_clean(res))
+        sec.results.update(json_safe(res))
     return sec
 
 
@@ -1080,7 +1068,7 @@ def build_report(
         for s in sections:
             blocks += s.blocks
         blocks += prov_sec.blocks
-        results = _clean({
+        results = json_safe({
             "kind": REPORT_KIND,
             "schema_version": SCHEMA_VERSION,
             "provenance": prov,

@@ -8,13 +8,14 @@ atomic on POSIX within one file system). An interrupted or failed write leaves t
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import tempfile
 from pathlib import Path
 
 from spall_core.errors import OutputError
 
-__all__ = ["atomic_path", "check_writable", "write_text_atomic"]
+__all__ = ["atomic_path", "check_writable", "sha256_file", "write_text_atomic"]
 
 
 def check_writable(path, *, force: bool = False) -> Path:
@@ -87,3 +88,12 @@ def write_text_atomic(path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path
+
+
+def sha256_file(path) -> str:
+    """SHA-256 of a file's bytes, hex (read in 1 MiB chunks: memory stays flat on large records)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()

@@ -69,7 +69,12 @@ def test_check_fs_rejects_nonpositive_nonfinite(bad):
         check_fs(bad)
 
 
-@pytest.mark.parametrize("bad", ["15360", None, True, 1j])
+def test_check_fs_without_a_rate_says_so():
+    with pytest.raises(ParameterError, match=r"no sampling rate: pass fs=HZ"):
+        check_fs(None)
+
+
+@pytest.mark.parametrize("bad", ["15360", True, 1j])
 def test_check_fs_rejects_non_numbers(bad):
     with pytest.raises(ParameterError, match="must be a real number of hertz"):
         check_fs(bad)

@@ -91,12 +91,13 @@ def test_rk4_step_convergence_is_fourth_order():
 
 
 def test_reproduce_table2_rows_for_the_report():
-    from simulator.verify import reproduce_table2
+    # the one reproduction of Table 2 (the report's): median over the passages found
+    from spall.report_paper import reproduce_table2
 
-    rows = reproduce_table2((0.5, 3.5), duration_s=0.006)
-    assert [r["width_mm"] for r in rows] == [0.5, 3.5]
+    rows, _ = reproduce_table2(rpm=1500.0, widths_mm=(0.5, 3.5), duration_s=0.006)
+    assert [r.width_mm for r in rows] == [0.5, 3.5]
     for row in rows:
-        assert abs(row["ab_error_pct"]) < 0.3 and row["ab_max_error_pct"] < 0.3
-        assert row["bc_error_pct"] > 2.0 and row["n_passages"] == 1
+        assert abs(row.ab_error_pct) < 0.3 and row.n_passages == 1
+        assert abs(row.bc_error_pct) > 2.0
         # 2L/D (the paper's form) vs 2·asin(L/(D)): 0.08 % apart at 5 mm, less below
-        assert row["theory_small_angle_s"] == pytest.approx(row["theory_s"], rel=1e-3)
+        assert row.theory_small_angle_s == pytest.approx(row.theory_exact_s, rel=1e-3)

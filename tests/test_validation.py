@@ -98,12 +98,14 @@ def test_speed_branches(speed, match):
         validate_record(_record(), FS, shaft_speed_hz=speed, bearing="6307")
 
 
-@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass fs_hz"),
-                                           (0, r"fs_hz=0 must be a positive"),
-                                           ("x", r"fs_hz='x' must be a number")])
+@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass fs_hz=HZ"),
+                                           (0, r"fs_hz=0 Hz must be positive"),
+                                           ("x", r"fs_hz='x' must be a real number")])
 def test_fs_branches(fs, match):
     with pytest.raises(ParameterError, match=match):
-        check_fs(fs)
+        check_fs(fs, name="fs_hz")
+    with pytest.raises(ParameterError, match=match):
+        validate_record(_record(), fs, shaft_speed_hz=25.0, bearing="6307")
 
 
 def test_fault_frequency_above_nyquist():

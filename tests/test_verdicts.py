@@ -99,7 +99,7 @@ def test_a_model_reason_withholds_the_bound_too():
 def test_reason_json_and_codes():
     r = Reason(code="model_misfit", value=0.64, limit=0.03, detail="64 % of the passage unexplained")
     assert r.to_dict() == {"code": "model_misfit", "value": 0.64, "limit": 0.03}
-    assert Reason(code="too_noisy", value=float("inf"), limit=1.0, detail="").to_dict()["value"] is None
+    assert Reason(code="too_noisy", value=float("inf"), limit=1.0, detail="").to_dict()["value"] == "inf"
     with pytest.raises(ParameterError, match="unknown reason code"):
         Reason(code="bad_luck", value=None, limit=None, detail="")
     assert not set(SEPARATION_CODES) & set(MODEL_CODES)
