@@ -42,19 +42,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import signal as sps
-from scipy import stats
 
-from spall.dataset import default_workers, read_manifest, run_pool
+from diagnostics.indicators import FEATURES, condition_indicators
+from spall.dataset import read_manifest
+from spall.parallel import default_workers, run_pool
 from spall_core import __version__
 from spall_core.errors import InputFileError, SpallError
 from spall_core.jsonsafe import json_safe
 from spall_io.fileio import check_writable, sha256_file, write_text_atomic
 
 __all__ = [
-    "FEATURES",
     "BenchmarkResult",
-    "condition_indicators",
     "learned_baseline",
     "run_benchmark",
     "run_real_benchmark",
@@ -64,22 +62,6 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-N_HARMONICS = 5
-#: condition indicators of the learned baseline, in column order
-FEATURES = (
-    "rms",
-    "kurtosis",
-    "skewness",
-    "crest_factor",
-    "impulse_factor",
-    "shape_factor",
-    "peak_to_peak",
-    *(f"band_energy_{i}" for i in range(4)),
-    "envelope_kurtosis",
-    *(f"env_bpfo_h{h}" for h in range(1, N_HARMONICS + 1)),
-    *(f"env_bpfo_h{h}_ratio" for h in range(1, N_HARMONICS + 1)),
-    "shaft_speed_hz",
-)
 _DIAG_OUTPUTS = (
     "results.csv",
     "summary_cells.csv",
@@ -89,75 +71,6 @@ _DIAG_OUTPUTS = (
     "error_vs_snr.png",
 )
 _REAL_OUTPUTS = ("real_results.json", "real_summary.md")
-
-
-# --------------------------------------------------------------------------------------------
-# Condition indicators (features of the learned baseline)
-# --------------------------------------------------------------------------------------------
-def condition_indicators(
-    x, fs_hz: float, *, bpfo_hz: float, shaft_speed_hz: float, slip_tolerance=0.02
-) -> dict:
-    """Standard condition indicators of a vibration record.
-
-    Parameters
-    ----------
-    x : (n,) array
-        The record (any units).
-    fs_hz : float > 0
-    bpfo_hz : float > 0
-        Expected outer-race fault frequency (from the shaft speed and the bearing).
-    shaft_speed_hz : float > 0
-        Passed through as a feature (an operating condition known to the analyst).
-    slip_tolerance : float
-        Relative search window around each harmonic in the envelope spectrum.
-
-    Returns
-    -------
-    dict with the keys of :data:`FEATURES` (float)
-
-    Notes
-    -----
-    Time-domain statistics (RMS, kurtosis, skewness, crest = peak/RMS, impulse = peak/mean|x|,
-    shape = RMS/mean|x|, peak-to-peak), energies in four equal bands up to Nyquist (share of the
-    total), and the Hilbert envelope of the signal: its kurtosis and the amplitudes of its spectrum
-    at h·BPFO (h = 1..5, largest bin within ±slip), absolute and relative to the median spectrum
-    level — the indicators of Randall & Antoni (MSSP 25, 2011) used as inputs by data-driven models.
-    """
-    x = np.asarray(x, dtype=np.float64)
-    x = x - x.mean()
-    absx = np.abs(x)
-    rms = float(np.sqrt(np.mean(x**2)))
-    mean_abs = float(absx.mean())
-    peak = float(absx.max())
-    tiny = np.finfo(float).tiny
-    out = {
-        "rms": rms,
-        "kurtosis": float(stats.kurtosis(x, fisher=False)),
-        "skewness": float(stats.skew(x)),
-        "crest_factor": peak / max(rms, tiny),
-        "impulse_factor": peak / max(mean_abs, tiny),
-        "shape_factor": rms / max(mean_abs, tiny),
-        "peak_to_peak": float(x.max() - x.min()),
-    }
-    spec = np.abs(np.fft.rfft(x)) ** 2
-    total = max(float(spec.sum()), tiny)
-    for i, part in enumerate(np.array_split(spec, 4)):
-        out[f"band_energy_{i}"] = float(part.sum()) / total
-    env = np.abs(sps.hilbert(x))
-    out["envelope_kurtosis"] = float(stats.kurtosis(env, fisher=False))
-    env = env - env.mean()
-    n = env.size
-    espec = np.abs(np.fft.rfft(env * np.hanning(n))) / n
-    f = np.fft.rfftfreq(n, 1.0 / fs_hz)
-    level = max(float(np.median(espec[1:])), tiny)
-    for h in range(1, N_HARMONICS + 1):
-        fh = h * bpfo_hz
-        sel = (f >= fh * (1 - slip_tolerance) - f[1]) & (f <= fh * (1 + slip_tolerance) + f[1])
-        amp = float(espec[sel].max()) if fh < fs_hz / 2 and sel.any() else 0.0
-        out[f"env_bpfo_h{h}"] = amp
-        out[f"env_bpfo_h{h}_ratio"] = amp / level
-    out["shaft_speed_hz"] = float(shaft_speed_hz)
-    return out
 
 
 # --------------------------------------------------------------------------------------------

@@ -30,7 +30,6 @@ Folder layout written by :func:`generate_dataset`::
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import contextlib
 import csv
 import dataclasses
@@ -42,10 +41,8 @@ import itertools
 import json
 import logging
 import math
-import multiprocessing
 import os
 import re
-import signal
 import time
 import tomllib
 import traceback
@@ -55,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spall.parallel import default_workers, run_dask, run_pool
 from spall_core import __version__
 from spall_core.bearing import BearingGeometry, get_bearing, width_to_t_ab
 from spall_core.errors import InputFileError, OutputError, ParameterError, RecipeError, SpallError
@@ -997,79 +995,9 @@ def _generate_one(task: dict) -> dict:
         }
 
 
-def _worker_init() -> None:
-    # Ctrl-C goes to the whole process group; the parent alone decides how to stop.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _run_serial(tasks: list[dict]) -> Iterator[list[dict]]:
     for t in tasks:
         yield [_generate_one(t)]
-
-
-def _mp_context(preload: tuple[str, ...]):
-    # forkserver: workers fork from a clean server that has imported the heavy modules once (fast
-    # start, compiled integrator loaded from numba's cache) and never from a parent that may hold
-    # threads (a Dask client, a GUI).
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(list(preload))
-    return ctx
-
-
-def run_pool(
-    fn: Callable, tasks: list, *, workers: int, preload: tuple[str, ...] = ("simulator", "spall.dataset")
-) -> Iterator[list]:
-    """Run ``fn`` over ``tasks`` in a process pool, yielding batches of results as they finish.
-
-    At most ``2·workers`` tasks are in flight, so an interrupt stops quickly and loses little.
-    On any exception (including KeyboardInterrupt) queued tasks are cancelled and running ones
-    are allowed to finish before the pool shuts down.
-    """
-    ex = cf.ProcessPoolExecutor(
-        max_workers=workers, mp_context=_mp_context(preload), initializer=_worker_init
-    )
-    it = iter(tasks)
-    inflight: set = set()
-    try:
-        while True:
-            while len(inflight) < 2 * workers:
-                task = next(it, None)
-                if task is None:
-                    break
-                inflight.add(ex.submit(fn, task))
-            if not inflight:
-                break
-            finished, inflight = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
-            yield [f.result() for f in finished]
-    finally:
-        ex.shutdown(wait=True, cancel_futures=True)
-
-
-def run_dask(fn: Callable, tasks: list, *, address: str) -> Iterator[list]:
-    """Run ``fn`` over ``tasks`` on the dask.distributed scheduler at ``address``.
-
-    The workers write the files themselves, so the output folder must be on a file system they
-    see at the same path (a shared disk, or a local cluster).
-    """
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise ParameterError(
-            "--dask needs dask.distributed, an optional extra: pip install 'spall[dask]'"
-        ) from None
-    try:
-        client = Client(address, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ParameterError(f"--dask {address}: cannot connect to a Dask scheduler ({exc})") from None
-    futures = []
-    try:
-        futures = client.map(fn, tasks, pure=False)
-        for batch in as_completed(futures, with_results=True).batches():
-            yield [res for _fut, res in batch]
-    finally:
-        if futures:
-            client.cancel(futures)
-        client.close()
 
 
 # --------------------------------------------------------------------------------------------
@@ -1241,13 +1169,6 @@ def _consolidate(out: Path, recipe: Recipe, fmt: str, specs, done: Mapping[str, 
     write_text_atomic(out / "manifest.csv", _manifest_csv(rows))
     write_text_atomic(out / "manifest.json", _manifest_json(recipe, fmt, len(rows)))
     write_text_atomic(out / "README.md", _readme(recipe, fmt, specs, len(rows)))
-
-
-def default_workers() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def generate_dataset(

@@ -8,9 +8,8 @@ import re
 import numpy as np
 import pytest
 
+from diagnostics.indicators import FEATURES, condition_indicators
 from spall.benchmark import (
-    FEATURES,
-    condition_indicators,
     learned_baseline,
     score_record,
     summarize,

@@ -51,7 +51,7 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from spall.benchmark import run_benchmark, run_real_benchmark
-    from spall.cli.generate import ProgressBar
+    from spall.parallel import ProgressBar
     from spall_core.errors import ParameterError
 
     if args.real == (args.dataset is not None):

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-import time
 
 EXAMPLES = """\
 examples:
@@ -63,57 +61,6 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
     return p
 
 
-class ProgressBar:
-    """Records done / total, rate and ETA on stderr (redrawn in place on a terminal, else a line per 10 %)."""
-
-    def __init__(self, stream=None, *, label: str = "records"):
-        self.stream = stream or sys.stderr
-        self.label = label
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = None
-        self.start_done = 0
-        self.last_draw = 0.0
-        self.last_decile = -1
-
-    def __call__(self, done: int, total: int) -> None:
-        now = time.monotonic()
-        if self.t0 is None:
-            self.t0, self.start_done = now, done
-        elapsed = now - self.t0
-        new = done - self.start_done
-        rate = new / elapsed if elapsed > 0 and new > 0 else math.nan
-        eta = (total - done) / rate if rate == rate and rate > 0 else math.nan
-        frac = done / total if total else 1.0
-        eta_txt = "--" if eta != eta else _hms(eta)
-        rate_txt = "--" if rate != rate else f"{rate:.1f}"
-        text = f"{done}/{total} {self.label} {100 * frac:5.1f}% | {rate_txt} rec/s | ETA {eta_txt}"
-        if self.tty:
-            if now - self.last_draw < 0.1 and done < total:
-                return
-            width = 24
-            bar = "#" * int(width * frac) + "-" * (width - int(width * frac))
-            self.stream.write(f"\r[{bar}] {text}   ")
-            if done >= total:
-                self.stream.write("\n")
-            self.stream.flush()
-            self.last_draw = now
-        else:
-            decile = int(10 * frac)
-            if decile != self.last_decile or done >= total:
-                if done >= total and self.last_decile == 10:
-                    return
-                self.stream.write(text + "\n")
-                self.stream.flush()
-                self.last_decile = decile
-
-
-def _hms(seconds: float) -> str:
-    seconds = round(seconds)
-    h, rem = divmod(seconds, 3600)
-    m, s = divmod(rem, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
-
-
 def run(args) -> int:
     from spall.dataset import generate_dataset, load_recipe, verify_dataset
 
@@ -137,6 +84,8 @@ def run(args) -> int:
             return 0
         print("verification FAILED; re-run the command without --verify to regenerate", file=sys.stderr)
         return 1
+    from spall.parallel import ProgressBar
+
     progress = None if args.quiet else ProgressBar()
     summary = generate_dataset(
         recipe,
