@@ -1,6 +1,9 @@
 """spall_io — files in and out: readers and writers of the record formats and the sidecar schema.
 
-``spall_io.reading``  :func:`load_recording` (CSV, WAV, MAT, NPZ, sidecar) → :class:`Recording`
+``spall_io.reading``  :func:`load_recording` (CSV, WAV, MAT, NPZ, sidecar) → :class:`Recording`:
+                      the rate / speed / bearing resolution common to every format
+``spall_io.csv_reader``, ``wav_reader``, ``mat_reader``, ``npz_reader``  one reader per format
+``spall_io._common``  what the readers share (the raw result, file and array checks)
 ``spall_io.records``  :func:`write_record`: a simulated record as CSV / WAV / NPZ plus its sidecar
 ``spall_io.sidecar``  the sidecar schema (version, the labels written, the checks on reading)
 ``spall_io.fileio``   atomic output (write to a temporary name, then rename)
