@@ -19,7 +19,7 @@ Sections
 3. Figures like the paper's (Fig. 3, 4–6, 8–9), the squared-envelope spectrum and the kurtogram.
 4. Accuracy — :func:`spall.benchmark.run_benchmark` over a benchmark dataset (``--quick``: a
    small embedded recipe).
-5. Real data — :func:`spall.benchmark.run_real_benchmark` (CWRU, MFPT).
+5. Real data — :func:`spall.benchmark_real.run_real_benchmark` (CWRU, MFPT).
 6. Provenance — version, git commit, a hash of the source tree, recipes, seeds, timings.
 
 A section whose machinery is missing or fails says so explicitly in the report (and in
@@ -833,13 +833,13 @@ def section_real(folder: Path, scratch: Path, *, real_data_dir, workers) -> _Sec
     sec = _Section("real", "5. Real data: CWRU and MFPT")
     with _timed(sec):
         try:
-            from spall.benchmark import run_real_benchmark
+            from spall.benchmark_real import run_real_benchmark
 
             res = run_real_benchmark(data_dir=real_data_dir, out_dir=scratch / "real", workers=workers,
                                      force=True)
         except Exception as exc:  # another part's code: say so in the report, do not abort it
             sec.missing(_unavailable_reason(
-                exc, "The real-data benchmark (spall.benchmark.run_real_benchmark)"))
+                exc, "The real-data benchmark (spall.benchmark_real.run_real_benchmark)"))
             return sec
         failed = [e for e in res["files"] if e["status"] != "ok"]
         if len(failed) == len(res["files"]):
@@ -855,7 +855,8 @@ def _real_blocks(sec: _Section, res: dict) -> None:
     sec.blocks.append(Para(text=(
         f"{res['n_files']} recordings from `{res['data_dir']}` (CWRU: SKF 6205-2RS with EDM outer-race pits, "
         "12 and 48 kHz, and the healthy baseline; MFPT: outer race at 7 loads, one inner-race control), "
-        "diagnosed with `spall.benchmark.run_real_benchmark` using each file's documented rate and speed."
+        "diagnosed with `spall.benchmark_real.run_real_benchmark` using each file's documented rate and "
+        "speed."
     )))
     body = []
     for e in res["files"]:

@@ -11,7 +11,7 @@ import pytest
 
 pipeline = pytest.importorskip("diagnostics.pipeline", reason="diagnostics.pipeline not built yet")
 
-from spall.benchmark import run_real_benchmark  # noqa: E402
+from spall.benchmark_real import run_real_benchmark  # noqa: E402
 from spall.cli import main  # noqa: E402
 from spall.dataset import generate_dataset, load_recipe  # noqa: E402
 from spall_io.reading import load_recording  # noqa: E402

@@ -50,7 +50,8 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from spall.benchmark import run_benchmark, run_real_benchmark
+    from spall.benchmark import run_benchmark
+    from spall.benchmark_real import run_real_benchmark
     from spall.parallel import ProgressBar
     from spall_core.errors import ParameterError
 
