@@ -75,7 +75,7 @@ class DiagnosisPipeline:
     def __init__(self, config: DiagnosisConfig | None = None):
         self.config = DiagnosisConfig() if config is None else config
 
-    def run(self, x, fs_hz, *, shaft_speed_hz, bearing, file=None, warn: bool = True,
+    def run(self, x, fs, *, shaft_speed_hz, bearing, file=None, warn: bool = True,
             scale_known: bool = True) -> Diagnosis:
         """Diagnose one record.
 
@@ -83,7 +83,7 @@ class DiagnosisPipeline:
         ----------
         x : (n,) array
             The record (acceleration, any units).
-        fs_hz : float
+        fs : float
             Sampling rate, Hz.
         shaft_speed_hz : float
             Shaft speed, Hz.
@@ -97,7 +97,7 @@ class DiagnosisPipeline:
         """
         c = self.config
         stages: dict = {}
-        vr = validate_record(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing, warn=warn,
+        vr = validate_record(x, fs, shaft_speed_hz=shaft_speed_hz, bearing=bearing, warn=warn,
                              scale_known=scale_known)
         stages["validation"] = vr
         fs = vr.fs_hz
@@ -186,11 +186,11 @@ class DiagnosisPipeline:
         )
 
 
-def diagnose(x, fs_hz, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None,
+def diagnose(x, fs, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None,
              scale_known: bool = True) -> Diagnosis:
     """Diagnose one record: fault type, fault frequency and (outer race) the spall width.
 
     See :meth:`DiagnosisPipeline.run` for the parameters.
     """
-    return DiagnosisPipeline(config).run(x, fs_hz, shaft_speed_hz=shaft_speed_hz, bearing=bearing,
+    return DiagnosisPipeline(config).run(x, fs, shaft_speed_hz=shaft_speed_hz, bearing=bearing,
                                          scale_known=scale_known)

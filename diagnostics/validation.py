@@ -115,20 +115,20 @@ def check_not_constant(x, *, name: str = "signal") -> None:
                           "an empty channel? choose another channel/column")
 
 
-def check_duration(n_samples: int, fs_hz: float, *, fault_frequency_hz: float, n_periods: float = 3.0,
+def check_duration(n_samples: int, fs: float, *, fault_frequency_hz: float, n_periods: float = 3.0,
                    label: str = "the fault frequency") -> float:
     """Number of fault periods in the record; raise :class:`SignalError` below ``n_periods``.
 
     Parameters
     ----------
     n_samples : int
-    fs_hz : float > 0
+    fs : float > 0
     fault_frequency_hz : float > 0
         Expected fault frequency (BPFO for spall sizing), Hz.
     n_periods : float, default 3
         Minimum number of fault periods the record must span.
     """
-    fs = check_fs(fs_hz, name="fs_hz")
+    fs = check_fs(fs)
     f = float(fault_frequency_hz)
     if not (math.isfinite(f) and f > 0):
         raise ParameterError(f"fault_frequency_hz={fault_frequency_hz!r} must be positive")
@@ -188,7 +188,7 @@ def check_bearing(bearing) -> BearingGeometry:
     raise ParameterError(f"bearing={bearing!r} must be a catalogue name, a .json path or a geometry")
 
 
-def check_nyquist(fs_hz: float, fault_frequencies_hz: dict[str, float], *,
+def check_nyquist(fs: float, fault_frequencies_hz: dict[str, float], *,
                   fault: str = "outer_race") -> tuple[str, ...]:
     """Raise when the fault line of interest lies at or above Nyquist; note the other lines that do.
 
@@ -198,27 +198,27 @@ def check_nyquist(fs_hz: float, fault_frequencies_hz: dict[str, float], *,
         One note per other fault line (BPFI, 2·BSF, ...) above Nyquist: that fault type cannot be
         identified in this record.
     """
-    fs = check_fs(fs_hz, name="fs_hz")
+    fs = check_fs(fs)
     nyq = 0.5 * fs
     f = fault_frequencies_hz[fault]
     if f >= nyq:
         raise ParameterError(
             f"{FAULT_LABELS.get(fault, fault)} = {f:.4g} Hz is at or above Nyquist fs/2 = {nyq:.4g} Hz: "
-            "the shaft speed is too high for this rate (rpm given as Hz?) — check shaft_speed_hz and fs_hz")
+            "the shaft speed is too high for this rate (rpm given as Hz?) — check shaft_speed_hz and fs")
     return tuple(
         f"{FAULT_LABELS.get(k, k)} = {v:.4g} Hz is above Nyquist ({nyq:.4g} Hz): "
         f"{k.replace('_', ' ')} faults cannot be identified in this record"
         for k, v in fault_frequencies_hz.items() if k != fault and v >= nyq)
 
 
-def check_band_resolution(fs_hz: float, *, fault_frequency_hz: float, n_harmonics: int = 10,
+def check_band_resolution(fs: float, *, fault_frequency_hz: float, n_harmonics: int = 10,
                           min_nyquist_hz: float = 2000.0, label: str = "BPFO") -> None:
     """Raise :class:`ParameterError` when the rate cannot hold a demodulation band above the fault harmonics.
 
     The band the impacts excite must lie above ``n_harmonics`` × the fault frequency (so the
     envelope carries them) and fs/2 must reach ``min_nyquist_hz`` (impact resonances are at kHz).
     """
-    fs = check_fs(fs_hz, name="fs_hz")
+    fs = check_fs(fs)
     nyq = 0.5 * fs
     need = max(n_harmonics * float(fault_frequency_hz), float(min_nyquist_hz))
     if nyq < need:
@@ -231,7 +231,7 @@ def check_band_resolution(fs_hz: float, *, fault_frequency_hz: float, n_harmonic
 
 # --------------------------------------------------------------------------------------------
 # clipping
-def clipping_near_events(clipped, event_times_s, fs_hz, *, guard_samples: int = 3,
+def clipping_near_events(clipped, event_times_s, fs, *, guard_samples: int = 3,
                          max_share: float = 0.01) -> str | None:
     """Why entry/exit timing cannot be trusted on a clipped record, or None.
 
@@ -241,7 +241,7 @@ def clipping_near_events(clipped, event_times_s, fs_hz, *, guard_samples: int = 
         Clipped samples (see :func:`clipped_mask`).
     event_times_s : array
         Entry and exit times, s.
-    fs_hz : float
+    fs : float
         Sampling rate, Hz.
     guard_samples : int
         An event this close to a clipped sample is untimeable.
@@ -252,7 +252,7 @@ def clipping_near_events(clipped, event_times_s, fs_hz, *, guard_samples: int = 
     if not clipped.any():
         return None
     idx = np.flatnonzero(clipped)
-    ev = np.round(np.asarray(event_times_s, float) * fs_hz).astype(int)
+    ev = np.round(np.asarray(event_times_s, float) * fs).astype(int)
     near = np.abs(idx[None, :] - ev[:, None]).min(axis=1) <= guard_samples if ev.size else np.zeros(0, bool)
     if not near.any() and clipped.mean() <= max_share:
         return None
@@ -335,7 +335,7 @@ class OffsetRemoval:
     notes: tuple[str, ...]
 
 
-def remove_offset(x, fs_hz: float, *, offset_ratio: float = 1.0, drift_ratio: float = 1.0) -> OffsetRemoval:
+def remove_offset(x, fs: float, *, offset_ratio: float = 1.0, drift_ratio: float = 1.0) -> OffsetRemoval:
     """Remove the mean (always) and a linear drift (when large); note either when large.
 
     A DC offset is "large" when ``|mean| > offset_ratio × rms`` of the fluctuation; a drift when its
@@ -343,7 +343,7 @@ def remove_offset(x, fs_hz: float, *, offset_ratio: float = 1.0, drift_ratio: fl
     not shift any event in time, so A/B timing is unaffected.
     """
     a = check_finite(x)
-    fs = check_fs(fs_hz, name="fs_hz")
+    fs = check_fs(fs)
     n = a.size
     mean = float(a.mean())
     centred = a - mean
@@ -455,7 +455,7 @@ class ValidationResult:
 
 def validate_record(
     x,
-    fs_hz: float,
+    fs: float,
     *,
     shaft_speed_hz: float | None,
     bearing,
@@ -473,7 +473,7 @@ def validate_record(
     ----------
     x : array_like, 1-D
         The record (not modified).
-    fs_hz : float > 0
+    fs : float > 0
         Sampling rate, Hz.
     shaft_speed_hz : float > 0 or None
         Shaft speed, Hz (None raises: the analysis needs it).
@@ -504,7 +504,7 @@ def validate_record(
     a = check_finite(x)
     check_length(a)
     check_not_constant(a)
-    fs = check_fs(fs_hz, name="fs_hz")
+    fs = check_fs(fs)
     speed = check_speed(shaft_speed_hz)
     geometry = check_bearing(bearing)
     if fault not in FAULT_LABELS:

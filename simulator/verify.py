@@ -113,14 +113,14 @@ def _knot_fit(seg: np.ndarray, tau: float):
     return float(resid @ resid), float(coef[4])
 
 
-def find_kinks(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int = 8) -> Kinks:
+def find_kinks(x, fs, *, rel_threshold: float = 0.05, half_window: int = 8) -> Kinks:
     """Find slope discontinuities (kinks) of a noise-free signal with sub-sample precision.
 
     Parameters
     ----------
     x : (n,) array
         Signal, e.g. raw yb'' from ``simulate_record(..., oversample=1, fs_hz=983040)``.
-    fs_hz : float > 0
+    fs : float > 0
         Sampling rate, Hz.
     rel_threshold : float in (0, 1)
         Candidates are 3rd-difference peaks above this fraction of the largest one; kinks whose
@@ -137,8 +137,8 @@ def find_kinks(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int = 8) -
         raise SignalError(f"find_kinks needs a 1-D signal of >= {2 * half_window + 4} samples, got {y.shape}")
     if not np.all(np.isfinite(y)):
         raise SignalError("find_kinks: the signal has non-finite samples")
-    if not (math.isfinite(fs_hz) and fs_hz > 0):
-        raise ParameterError(f"fs_hz={fs_hz!r} must be a positive number of Hz")
+    if not (math.isfinite(fs) and fs > 0):
+        raise ParameterError(f"fs={fs!r} must be a positive number of Hz")
     if not 0 < rel_threshold < 1:
         raise ParameterError(f"rel_threshold={rel_threshold!r} must be in (0, 1)")
     if half_window < 4:
@@ -169,31 +169,31 @@ def find_kinks(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int = 8) -
         )
         tau = float(res.x)
         _, jump = _knot_fit(seg, tau)
-        times.append((lo + tau) / fs_hz)
-        jumps.append(jump * fs_hz)  # per sample -> per second
+        times.append((lo + tau) / fs)
+        jumps.append(jump * fs)  # per sample -> per second
     times, jumps = np.array(times), np.array(jumps)
     # large smooth ringing also raises the 3rd difference; its fitted slope jump is ~0
     keep = np.abs(jumps) >= rel_threshold * np.max(np.abs(jumps), initial=0.0)
     return Kinks(times_s=times[keep], slope_jumps=jumps[keep])
 
 
-def first_maximum_after(x, fs_hz, t_s: float) -> float:
+def first_maximum_after(x, fs, t_s: float) -> float:
     """Time of the first local maximum of ``x`` after ``t_s`` (parabolic sub-sample refinement), s.
 
     Returns NaN when there is none before the end of the signal.
     """
     y = np.asarray(x, dtype=np.float64)
-    i = max(math.floor(t_s * fs_hz) + 1, 1)
+    i = max(math.floor(t_s * fs) + 1, 1)
     while i < y.size - 1:
         if y[i] > y[i - 1] and y[i] >= y[i + 1]:
             den = y[i - 1] - 2.0 * y[i] + y[i + 1]
             frac = 0.0 if den == 0 else 0.5 * (y[i - 1] - y[i + 1]) / den
-            return (i + frac) / fs_hz
+            return (i + frac) / fs
         i += 1
     return math.nan
 
 
-def detect_passages(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int = 8) -> PassageTiming:
+def detect_passages(x, fs, *, rel_threshold: float = 0.05, half_window: int = 8) -> PassageTiming:
     """Entry (A), exit (B) and C of each ball passage in a noise-free raw yb'' record.
 
     A is a kink where the slope drops (the outer race's acceleration steps down), B the next kink,
@@ -204,7 +204,7 @@ def detect_passages(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int =
     ----------
     x : (n,) array
         Noise-free raw resonator acceleration yb''.
-    fs_hz : float > 0
+    fs : float > 0
         Its rate, Hz.
     rel_threshold, half_window
         See :func:`find_kinks`.
@@ -213,7 +213,7 @@ def detect_passages(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int =
     -------
     PassageTiming
     """
-    kinks = find_kinks(x, fs_hz, rel_threshold=rel_threshold, half_window=half_window)
+    kinks = find_kinks(x, fs, rel_threshold=rel_threshold, half_window=half_window)
     ta, tb, ja, jb = [], [], [], []
     t, s = kinks.times_s, kinks.slope_jumps
     i = 0
@@ -226,7 +226,7 @@ def detect_passages(x, fs_hz, *, rel_threshold: float = 0.05, half_window: int =
             i += 2
         else:
             i += 1
-    c = [first_maximum_after(x, fs_hz, a) for a in ta]
+    c = [first_maximum_after(x, fs, a) for a in ta]
     return PassageTiming(
         entries_s=np.array(ta),
         exits_s=np.array(tb),

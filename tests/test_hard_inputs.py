@@ -315,7 +315,7 @@ def test_the_width_does_not_depend_on_the_amplitude_scale(spall_2mm, spall_2mm_w
      r"fs/2 = 7680 Hz is below 10 × BPFO = 4\.539e\+04 Hz .* record at fs >= 90783 Hz"),
     ({"bearing": "6308"}, ParameterError, r"unknown bearing '6308'; choose one of 6205, 6307, mfpt"),
     ({"bearing": None}, ParameterError, r"no bearing: pass bearing=6307\|6205\|mfpt\|PATH\.json"),
-    ({"fs_hz": None}, ParameterError, r"no sampling rate: pass fs_hz=HZ"),
+    ({"fs_hz": None}, ParameterError, r"no sampling rate: pass fs=HZ"),
 ])
 def test_impossible_operating_data(kw, cls, match):
     fs = kw.pop("fs_hz", FS)

@@ -98,12 +98,12 @@ def test_speed_branches(speed, match):
         validate_record(_record(), FS, shaft_speed_hz=speed, bearing="6307")
 
 
-@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass fs_hz=HZ"),
-                                           (0, r"fs_hz=0 Hz must be positive"),
-                                           ("x", r"fs_hz='x' must be a real number")])
+@pytest.mark.parametrize(("fs", "match"), [(None, r"no sampling rate: pass fs=HZ"),
+                                           (0, r"fs=0 Hz must be positive"),
+                                           ("x", r"fs='x' must be a real number")])
 def test_fs_branches(fs, match):
     with pytest.raises(ParameterError, match=match):
-        check_fs(fs, name="fs_hz")
+        check_fs(fs)
     with pytest.raises(ParameterError, match=match):
         validate_record(_record(), fs, shaft_speed_hz=25.0, bearing="6307")
 

@@ -14,9 +14,9 @@ __all__ = ["to_flags"]
 #: (library wording, CLI wording), applied in order; each pattern is specific enough not to
 #: touch a parameter named with its value (``fs_hz=15360 must be ...`` stays as it is).
 _FLAGS = [
-    (re.compile(r"\bfs_hz=HZ\b"), "--fs HZ"),
+    (re.compile(r"\bfs(_hz)?=HZ\b"), "--fs HZ"),
     (re.compile(r"\bshaft_speed_hz=HZ\b"), "--rpm RPM or --shaft-hz HZ"),
-    (re.compile(r"\bcheck shaft_speed_hz and fs_hz\b"), "check --rpm/--shaft-hz and --fs"),
+    (re.compile(r"\bcheck shaft_speed_hz and fs\b"), "check --rpm/--shaft-hz and --fs"),
     (re.compile(r"\b(pass|drop) fs_hz\b"), r"\1 --fs"),
     (re.compile(r"\bdrop shaft_speed_hz\b"), "drop --rpm/--shaft-hz"),
     (re.compile(r"\bbearing=(6307\|6205\|mfpt\|PATH\.json|PATH\.json)"), r"--bearing \1"),
