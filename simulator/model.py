@@ -287,7 +287,7 @@ def simulate_record(
     *,
     shaft_speed_hz=25.0,
     bearing="6307",
-    fs_hz=15360.0,
+    fs=15360.0,
     n_samples=8192,
     oversample=32,
     snr_db=None,
@@ -313,14 +313,14 @@ def simulate_record(
         Shaft speed, Hz (25 Hz = the rig's 1500 rpm).
     bearing : str, path or BearingGeometry
         Catalogue name (``"6307"``, ``"6205"``, ``"mfpt"``), a geometry ``.json`` or a geometry.
-    fs_hz : float > 0
+    fs : float > 0
         Output rate, Hz (rig: 15,360 Hz).
     n_samples : int >= 16
         Output length (rig: 8192 = 0.533 s at 15,360 Hz).
     oversample : int >= 1
-        Internal rate = oversample × fs_hz, which must be >= 100 kHz. 16 (245.76 kHz) gives
+        Internal rate = oversample × fs, which must be >= 100 kHz. 16 (245.76 kHz) gives
         waveforms to ~1e-3, 32 (491.52 kHz, default) µs-level A/B timing. With 1 the raw model
-        output is returned without anti-alias filter (use a high ``fs_hz``, e.g. 983,040 Hz).
+        output is returned without anti-alias filter (use a high ``fs``, e.g. 983,040 Hz).
     snr_db : float or None
         White Gaussian noise at SNR = 10·log10(mean(clean²)/σ²) over the record, added after
         decimation. None = no noise.
@@ -376,7 +376,7 @@ def simulate_record(
             f"bearing {geometry.name} (a wider defect is not a spall the ball rolls over)"
         )
     shaft = _check_real("shaft_speed_hz", shaft_speed_hz, low=0.0, low_open=True, hint=" (Hz; rpm / 60)")
-    fs = _check_real("fs_hz", fs_hz, low=0.0, low_open=True)
+    fs = _check_real("fs", fs, low=0.0, low_open=True)
     n_samples = _check_int("n_samples", n_samples, low=16)
     k = _check_int("oversample", oversample, low=1)
     slip = _check_real("slip", slip, low=0.0, high=0.1, hint=" (a fraction: 0.01 = 1 %)")
@@ -388,7 +388,7 @@ def simulate_record(
     if not MIN_INTERNAL_RATE_HZ <= fs_int <= MAX_INTERNAL_RATE_HZ:
         need = math.ceil(MIN_INTERNAL_RATE_HZ / fs)
         fix = (
-            f"raise oversample to >= {need}" if fs_int < MIN_INTERNAL_RATE_HZ else "lower fs_hz or oversample"
+            f"raise oversample to >= {need}" if fs_int < MIN_INTERNAL_RATE_HZ else "lower fs or oversample"
         )
         raise ParameterError(
             f"internal rate oversample×fs = {k}×{fs:g} Hz = {fs_int:g} Hz cannot be used: the model "

@@ -119,7 +119,7 @@ def find_kinks(x, fs, *, rel_threshold: float = 0.05, half_window: int = 8) -> K
     Parameters
     ----------
     x : (n,) array
-        Signal, e.g. raw yb'' from ``simulate_record(..., oversample=1, fs_hz=983040)``.
+        Signal, e.g. raw yb'' from ``simulate_record(..., oversample=1, fs=983040)``.
     fs : float > 0
         Sampling rate, Hz.
     rel_threshold : float in (0, 1)
@@ -240,7 +240,7 @@ def detect_passages(x, fs, *, rel_threshold: float = 0.05, half_window: int = 8)
 TABLE2_WIDTHS_MM = (0.2, 0.4, 0.5, 2.0, 3.5, 5.0)
 
 
-def raw_passages(width_mm, *, shaft_speed_hz, fs_hz=983040.0, duration_s=0.018, bearing="6307"):
+def raw_passages(width_mm, *, shaft_speed_hz, fs=983040.0, duration_s=0.018, bearing="6307"):
     """Simulate the raw (no anti-alias filter) noise-free yb'' of one width and find A, B and C in it.
 
     Returns
@@ -253,8 +253,8 @@ def raw_passages(width_mm, *, shaft_speed_hz, fs_hz=983040.0, duration_s=0.018, 
         width_mm * 1e-3,
         shaft_speed_hz=shaft_speed_hz,
         bearing=bearing,
-        fs_hz=fs_hz,
+        fs=fs,
         oversample=1,
-        n_samples=round(duration_s * fs_hz),
+        n_samples=round(duration_s * fs),
     )
-    return rec, detect_passages(rec.clean_signal, fs_hz)
+    return rec, detect_passages(rec.clean_signal, fs)

@@ -59,7 +59,7 @@ def run_real_benchmark(
     _check_outputs(out, _REAL_OUTPUTS, force=force)
     tasks = []
     for r, path in found:
-        kw = {"fs_hz": r.fs_hz, "shaft_speed_hz": r.shaft_speed_hz, "bearing": r.bearing}
+        kw = {"fs": r.fs_hz, "shaft_speed_hz": r.shaft_speed_hz, "bearing": r.bearing}
         if r.column is not None:
             kw["column"] = r.column
         tasks.append(

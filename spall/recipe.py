@@ -698,7 +698,7 @@ def simulate_kwargs(params: Mapping[str, object], *, seed: int, bearing=None) ->
         "width_m": float(params["width_mm"]) * 1e-3,
         "shaft_speed_hz": float(params["rpm"]) / 60.0,
         "bearing": bearing if bearing is not None else params["bearing"],
-        "fs_hz": float(params["fs_hz"]),
+        "fs": float(params["fs_hz"]),
         "n_samples": int(params["n_samples"]),
         "oversample": int(params["oversample"]),
         "snr_db": None if math.isinf(snr) else snr,

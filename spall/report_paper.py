@@ -179,7 +179,7 @@ def reproduce_table2(
     rows, records = [], {}
     for w in widths:
         width_m = w * 1e-3
-        rec, timing = raw_passages(w, shaft_speed_hz=shaft_hz, fs_hz=fs_hz, duration_s=duration_s, bearing=g)
+        rec, timing = raw_passages(w, shaft_speed_hz=shaft_hz, fs=fs_hz, duration_s=duration_s, bearing=g)
         exact = float(rec.t_ab_s)
         small = 2.0 * width_m / g.outer_race_diameter_m / wc
         ab = timing.t_ab_s

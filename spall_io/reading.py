@@ -11,7 +11,7 @@ Rules
   a CWRU npz file name, a spall sidecar) is used when the caller gives none; a given value that
   differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall_core.errors.InputFileError`
   naming both values.
-* No rate anywhere is an error telling the caller to pass ``fs_hz``. A missing shaft speed is not an
+* No rate anywhere is an error telling the caller to pass ``fs``. A missing shaft speed is not an
   error here (``shaft_speed_hz=None``); :mod:`diagnostics.validation` decides whether the analysis
   needs it.
 * Channel and column indices are 0-based (``column=-1`` is the last column).
@@ -179,7 +179,7 @@ class Recording:
 def load_recording(
     path,
     *,
-    fs_hz: float | None = None,
+    fs: float | None = None,
     shaft_speed_hz: float | None = None,
     column: str | int | None = None,
     channel: int | None = None,
@@ -194,7 +194,7 @@ def load_recording(
     path : str or os.PathLike
         The data file; its extension picks the format (``.csv``/``.txt``/``.tsv``/``.dat``,
         ``.wav``, ``.mat``, ``.npz``, or a ``.json`` sidecar that names its data file).
-    fs_hz : float > 0, optional
+    fs : float > 0, optional
         Sampling rate, Hz. Required when the file does not state one; must agree within 1 % with
         the file's own rate when it does.
     shaft_speed_hz : float > 0, optional
@@ -223,7 +223,7 @@ def load_recording(
     ParameterError
         A given fs, speed, column, channel or bearing is invalid.
     """
-    fs_hz = _check_positive("fs_hz", fs_hz)
+    fs = _check_positive("fs", fs)
     shaft_speed_hz = _check_positive("shaft_speed_hz", shaft_speed_hz)
     if channel is not None and (isinstance(channel, bool) or not isinstance(channel, int | np.integer)):
         raise ParameterError(f"channel={channel!r} must be a 0-based integer index")
@@ -264,7 +264,7 @@ def load_recording(
     raw.info[:0] = sidecar_info
     if sidecar is not None:
         _apply_sidecar(raw, sidecar, sidecar_path, path)
-    return _finish(raw, path, fs_hz=fs_hz, shaft_speed_hz=shaft_speed_hz, user_bearing=user_bearing,
+    return _finish(raw, path, fs=fs, shaft_speed_hz=shaft_speed_hz, user_bearing=user_bearing,
                    truth=sidecar)
 
 
@@ -278,7 +278,7 @@ def _check_positive(name, value):
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a positive number") from None
     if not (math.isfinite(v) and v > 0):
-        fix = {"fs_hz": "the sampling rate (fs_hz=HZ)",
+        fix = {"fs": "the sampling rate (fs=HZ)",
                "shaft_speed_hz": "the running shaft's speed (shaft_speed_hz=HZ); a stopped or "
                                  "reversed shaft gives no fault frequency"}.get(name, "a positive value")
         raise ParameterError(f"{name}={value!r} must be a positive finite number: give {fix}")
@@ -298,7 +298,7 @@ def _agree(a: float, b: float) -> bool:
     return abs(a - b) <= AGREEMENT_RTOL * max(abs(a), abs(b))
 
 
-def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth) -> Recording:
+def _finish(raw: _Raw, path: Path, *, fs, shaft_speed_hz, user_bearing, truth) -> Recording:
     info = list(raw.info)
     x = np.ascontiguousarray(raw.signal, dtype=np.float64)
     if x is raw.signal:
@@ -313,25 +313,26 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
     for v, src in file_fs:
         if not (math.isfinite(v) and v > 0):
             raise InputFileError(f"the file states an impossible sampling rate {v!r} Hz ({src}); "
-                                 "pass fs_hz to override after fixing the file", path=path)
+                                 "pass fs to override after fixing the file", path=path)
     for (v1, s1), (v2, s2) in itertools.pairwise(file_fs):
         if not _agree(v1, v2):
             raise InputFileError(f"the file's rates disagree: {v1:g} Hz ({s1}) vs {v2:g} Hz ({s2})",
                                  path=path)
-    if fs_hz is not None:
+    given_fs = fs
+    if given_fs is not None:
         for v, src in file_fs:
-            if not _agree(fs_hz, v):
+            if not _agree(given_fs, v):
                 raise InputFileError(
-                    f"given fs {fs_hz:g} Hz disagrees with {v:g} Hz from {src} by "
-                    f"{abs(fs_hz - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop fs_hz or fix it", path=path)
-        fs, fs_source = fs_hz, "given"
+                    f"given fs {given_fs:g} Hz disagrees with {v:g} Hz from {src} by "
+                    f"{abs(given_fs - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop fs or fix it", path=path)
+        fs, fs_source = given_fs, "given"
         extra = f" (file: {file_fs[0][0]:g} Hz from {file_fs[0][1]}, agrees)" if file_fs else ""
         info.append(f"fs = {fs:g} Hz as given{extra}")
     elif file_fs:
         fs, fs_source = file_fs[0]
         info.append(f"fs = {fs:g} Hz from {fs_source}")
     else:
-        raise InputFileError("the file does not state its sampling rate; pass fs_hz=HZ",
+        raise InputFileError("the file does not state its sampling rate; pass fs=HZ",
                              path=path)
 
     # shaft speed: a non-positive file value is dropped (with a note), not fatal

@@ -16,14 +16,14 @@ FLAGS = ("--fs", "--rpm", "--shaft-hz", "--bearing", "--column", "--channel", "-
 @pytest.mark.parametrize(
     ("library", "cli"),
     [
-        ("no sampling rate: pass fs_hz=HZ", "no sampling rate: pass --fs HZ"),
+        ("no sampling rate: pass fs=HZ", "no sampling rate: pass --fs HZ"),
         ("no shaft speed: the file does not state it; pass shaft_speed_hz=HZ",
          "no shaft speed: the file does not state it; pass --rpm RPM or --shaft-hz HZ"),
         ("no bearing: pass bearing=6307|6205|mfpt|PATH.json",
          "no bearing: pass --bearing 6307|6205|mfpt|PATH.json"),
         ("too high — check shaft_speed_hz and fs", "too high — check --rpm/--shaft-hz and --fs"),
         ("no sampling rate: pass fs=HZ", "no sampling rate: pass --fs HZ"),
-        ("differs by 3.0% (> 1%); drop fs_hz or fix it", "differs by 3.0% (> 1%); drop --fs or fix it"),
+        ("differs by 3.0% (> 1%); drop fs or fix it", "differs by 3.0% (> 1%); drop --fs or fix it"),
         ("(> 1%); drop shaft_speed_hz or fix it", "(> 1%); drop --rpm/--shaft-hz or fix it"),
         ("WAV has 2 channels; choose one with channel=0..1",
          "WAV has 2 channels; choose one with --channel 0..1"),

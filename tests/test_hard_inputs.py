@@ -57,7 +57,7 @@ def spall_2mm():
     """The paper's rig, 2 mm spall, noise-free (the simulator's labels are the truth)."""
     from simulator import simulate_record
 
-    return simulate_record(2e-3, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs_hz=FS, n_samples=8192, seed=0)
+    return simulate_record(2e-3, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs=FS, n_samples=8192, seed=0)
 
 
 @pytest.fixture(scope="module")
@@ -114,19 +114,19 @@ def _huge_sparse(folder):
 
 
 FILE_CASES = {
-    "missing": (lambda d: d / "nope.csv", {"fs_hz": FS}, InputFileError, r"nope\.csv: file not found"),
-    "empty": (lambda d: _csv(d, "empty.csv", ""), {"fs_hz": FS}, InputFileError,
+    "missing": (lambda d: d / "nope.csv", {"fs": FS}, InputFileError, r"nope\.csv: file not found"),
+    "empty": (lambda d: _csv(d, "empty.csv", ""), {"fs": FS}, InputFileError,
               r"file is empty \(0 bytes\)"),
     "header_only": (lambda d: _csv(d, "hdr.csv", "time_s,acceleration_m_s2\n"), {}, InputFileError,
                     r"hdr\.csv:1: header only: no data rows"),
     "utf16_without_bom": (lambda d: _csv(d, "u16.csv", "acc\n1.0\n2.0\n3.0\n".encode("utf-16-le")),
-                          {"fs_hz": FS}, InputFileError, r"binary data, not a text CSV"),
-    "binary_garbage": (lambda d: _csv(d, "bin.csv", bytes(range(1, 32)) * 40), {"fs_hz": FS}, InputFileError,
+                          {"fs": FS}, InputFileError, r"binary data, not a text CSV"),
+    "binary_garbage": (lambda d: _csv(d, "bin.csv", bytes(range(1, 32)) * 40), {"fs": FS}, InputFileError,
                        r"binary data, not a text CSV \(control bytes\)"),
     "wrong_delimiter": (lambda d: _csv(d, "pipe.csv", "t|a\n" + "".join(f"{i / FS}|{i % 7}\n"
                                                                        for i in range(50))),
                         {}, InputFileError, r"pipe\.csv:2: no numeric column .* wrong delimiter\?"),
-    "text_in_numeric_column": (lambda d: _csv(d, "txt.csv", "acc\n1.0\n2.0\nabc\n3.0\n"), {"fs_hz": FS},
+    "text_in_numeric_column": (lambda d: _csv(d, "txt.csv", "acc\n1.0\n2.0\nabc\n3.0\n"), {"fs": FS},
                                InputFileError, r"txt\.csv:4: text in numeric column 'acc': 'abc'"),
     "text_column_beside_time": (lambda d: _csv(d, "tt.csv", "time_s,acc\n0,high\n0.001,low\n"), {},
                                 InputFileError, r"tt\.csv:2: text in numeric column 'acc': 'high'"),
@@ -136,29 +136,29 @@ FILE_CASES = {
                             InputFileError, r"back\.csv:4: time column 'time_s' is not increasing"),
     "time_not_uniform": (lambda d: _csv(d, "gap.csv", "time_s,a\n0,1\n0.001,2\n0.005,3\n0.006,4\n"), {},
                          InputFileError, r"gap\.csv:4: time column 'time_s' is not uniform"),
-    "time_disagrees_with_fs": (lambda d: _csv(d, "tfs.csv", _with_time(rig_like(512))), {"fs_hz": 12000.0},
+    "time_disagrees_with_fs": (lambda d: _csv(d, "tfs.csv", _with_time(rig_like(512))), {"fs": 12000.0},
                                InputFileError, r"given fs 12000 Hz disagrees with 15360 Hz from time column"),
     "wav_several_channels": (_stereo_wav, {}, InputFileError,
                              r"WAV has 2 channels; choose one with channel=0\.\.1"),
     "wav_truncated": (_truncated_wav, {}, InputFileError, r"truncated WAV: the header promises \d+ bytes"),
-    "mat_without_variables": (_mat_without_variables, {"fs_hz": FS}, InputFileError,
+    "mat_without_variables": (_mat_without_variables, {"fs": FS}, InputFileError,
                               r"no CWRU \(X###_DE_time\) or MFPT .* foo 1x3 double, bar 1x5 double"),
-    "huge_file": (_huge_sparse, {"fs_hz": FS}, InputFileError, r"file is 1536 MiB, above the 1024 MiB limit"),
-    "nan_in_file": (lambda d: _csv(d, "nan.csv", _one_column([0.1, 0.2, math.nan, 0.3])), {"fs_hz": FS},
+    "huge_file": (_huge_sparse, {"fs": FS}, InputFileError, r"file is 1536 MiB, above the 1024 MiB limit"),
+    "nan_in_file": (lambda d: _csv(d, "nan.csv", _one_column([0.1, 0.2, math.nan, 0.3])), {"fs": FS},
                     SignalError, r"1 non-finite sample\(s\) \(NaN/Inf\), first at index 2"),
-    "inf_in_file": (lambda d: _csv(d, "inf.csv", _one_column([0.1, math.inf, 0.2])), {"fs_hz": FS},
+    "inf_in_file": (lambda d: _csv(d, "inf.csv", _one_column([0.1, math.inf, 0.2])), {"fs": FS},
                     SignalError, r"first at index 1 \(value inf\)"),
     "no_rate": (lambda d: _csv(d, "norate.csv", _one_column(rig_like(64))), {}, InputFileError,
-                r"does not state its sampling rate; pass fs_hz=HZ"),
+                r"does not state its sampling rate; pass fs=HZ"),
     "zero_speed_given": (lambda d: _csv(d, "ok0.csv", _one_column(rig_like(64))),
-                         {"fs_hz": FS, "shaft_speed_hz": 0.0}, ParameterError,
+                         {"fs": FS, "shaft_speed_hz": 0.0}, ParameterError,
                          r"shaft_speed_hz=0\.0 must be a positive finite number: give the running "
                          r"shaft's speed"),
     "negative_speed_given": (lambda d: _csv(d, "okn.csv", _one_column(rig_like(64))),
-                             {"fs_hz": FS, "shaft_speed_hz": -25.0}, ParameterError,
+                             {"fs": FS, "shaft_speed_hz": -25.0}, ParameterError,
                              r"\(shaft_speed_hz=HZ\)"),
     "unknown_bearing_given": (lambda d: _csv(d, "okb.csv", _one_column(rig_like(64))),
-                              {"fs_hz": FS, "bearing": "6308"}, ParameterError,
+                              {"fs": FS, "bearing": "6308"}, ParameterError,
                               r"unknown bearing '6308'; choose"),
 }
 
@@ -177,7 +177,7 @@ def test_row_limit_streams_and_stops_with_the_limit(tmp_path):
     # a CSV longer than the sample limit is refused while streaming, naming the limit
     p = _csv(tmp_path, "long.csv", _one_column(rig_like(5000)))
     with pytest.raises(InputFileError, match=r"more than 1000 rows \(limit\); split the file"):
-        load_recording(p, fs_hz=FS, max_samples=1000)
+        load_recording(p, fs=FS, max_samples=1000)
 
 
 def test_wav_channel_given_is_read_and_out_of_range_is_a_parameter_error(tmp_path):
@@ -191,10 +191,10 @@ def test_wav_channel_given_is_read_and_out_of_range_is_a_parameter_error(tmp_pat
 
 def test_mat_named_variable_is_read(tmp_path):
     p = _mat_without_variables(tmp_path)
-    rec = load_recording(p, column="bar", fs_hz=1000.0)
+    rec = load_recording(p, column="bar", fs=1000.0)
     np.testing.assert_array_equal(rec.signal, np.arange(5.0))
     with pytest.raises(InputFileError, match=r"variable 'baz' not in the file"):
-        load_recording(p, column="baz", fs_hz=1000.0)
+        load_recording(p, column="baz", fs=1000.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -283,7 +283,7 @@ def test_integer_counts_note_says_timing_still_works(spall_2mm, spall_2mm_width)
 
 def test_integer_counts_from_a_file_are_reported_by_the_loader(tmp_path):
     p = _csv(tmp_path, "counts.csv", _one_column(np.round(rig_like(256) * 1000)))
-    rec = load_recording(p, fs_hz=FS)
+    rec = load_recording(p, fs=FS)
     assert rec.integer_counts and not rec.scale_known
     assert any("integer counts with no scale" in line and "timing is unaffected" in line for line in rec.info)
 
@@ -393,7 +393,7 @@ def test_healthy_simulated_bearing_gives_no_width():
     from diagnostics import diagnose
     from simulator import simulate_record
 
-    rec = simulate_record(0.0, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs_hz=FS, n_samples=8192, snr_db=20.0,
+    rec = simulate_record(0.0, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs=FS, n_samples=8192, snr_db=20.0,
                           seed=1)
     d = diagnose(rec.signal, FS, shaft_speed_hz=SHAFT_HZ, bearing="6307")
     assert d.width_mm is None and not d.resolvable

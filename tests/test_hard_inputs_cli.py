@@ -60,7 +60,7 @@ def rig_files(tmp_path_factory):
     from spall_io.records import write_record
 
     folder = tmp_path_factory.mktemp("rig")
-    rec = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs_hz=FS, n_samples=8192, seed=0)
+    rec = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs=FS, n_samples=8192, seed=0)
     data, side = write_record(rec, folder / "rig.csv")
     return {"csv": data, "sidecar": side, "signal": np.asarray(rec.signal), "folder": folder}
 
@@ -75,8 +75,8 @@ def _write_csv(folder: Path, name: str, x) -> Path:
 # files
 def _argv_for(kwargs: dict) -> list[str]:
     argv = []
-    if "fs_hz" in kwargs:
-        argv += ["--fs", kwargs["fs_hz"]]
+    if "fs" in kwargs:
+        argv += ["--fs", kwargs["fs"]]
     if "shaft_speed_hz" in kwargs:
         argv += [f"--shaft-hz={kwargs['shaft_speed_hz']}"]
     else:

@@ -15,7 +15,7 @@ from spall.cli import main
 def spall_2mm():
     from simulator import simulate_record
 
-    return simulate_record(2e-3, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs_hz=FS, n_samples=8192, seed=0)
+    return simulate_record(2e-3, shaft_speed_hz=SHAFT_HZ, bearing="6307", fs=FS, n_samples=8192, seed=0)
 
 
 def test_two_defects_give_no_outer_race_width():

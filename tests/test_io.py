@@ -105,16 +105,16 @@ def test_csv_decimal_comma_with_semicolons(tmp_path):
     x = _sine(200)
     rows = [(f"{i / 8000:.6f}".replace(".", ","), f"{v:.6f}".replace(".", ",")) for i, v in enumerate(x)]
     p = _write_csv(tmp_path / "eu.csv", rows, header=["Zeit", "Beschleunigung"], delim=";")
-    rec = load_recording(p, fs_hz=8000.0)
+    rec = load_recording(p, fs=8000.0)
     np.testing.assert_allclose(rec.signal[:5], x[:5], atol=1e-6)
     assert any("decimal commas" in line for line in rec.info)
 
 
 def test_csv_single_column_needs_fs(tmp_path):
     p = _write_csv(tmp_path / "one.csv", [(f"{v:.6f}",) for v in _sine(100)])
-    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs_hz"):
+    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs"):
         load_recording(p)
-    rec = load_recording(p, fs_hz=5000)
+    rec = load_recording(p, fs=5000)
     assert rec.fs_hz == 5000.0 and rec.fs_source == "given" and rec.channel == 0
 
 
@@ -148,28 +148,28 @@ def test_csv_column_given_as_text_index_or_numeric_name(tmp_path):
 def test_csv_index_column_is_not_time(tmp_path):
     rows = [(i, f"{v:.6f}") for i, v in enumerate(_sine(100))]
     p = _write_csv(tmp_path / "idx.csv", rows, header=["sample", "value"])
-    with pytest.raises(InputFileError, match="pass fs_hz"):
+    with pytest.raises(InputFileError, match="pass fs"):
         load_recording(p)
-    assert load_recording(p, fs_hz=1000).channel == "value"
+    assert load_recording(p, fs=1000).channel == "value"
 
 
 def test_csv_headerless_integer_first_column_is_not_time(tmp_path):
     rows = [(i, f"{v:.6f}") for i, v in enumerate(_sine(100))]
     p = _write_csv(tmp_path / "idx2.csv", rows)
     with pytest.raises(InputFileError, match=r"not a time column: it has a step of 1 s"):
-        load_recording(p, fs_hz=1000)
-    assert load_recording(p, fs_hz=1000, column=1).time_column is None
+        load_recording(p, fs=1000)
+    assert load_recording(p, fs=1000, column=1).time_column is None
 
 
 def test_csv_given_fs_must_agree_with_time_column(tmp_path):
     t = np.arange(400) / 10000.0
     p = _write_csv(tmp_path / "t.csv", [(f"{a:.7f}", f"{b:.5f}") for a, b in zip(t, _sine(400), strict=True)],
                    header=["time", "x"])
-    rec = load_recording(p, fs_hz=10000 * (1 + AGREEMENT_RTOL / 2))
+    rec = load_recording(p, fs=10000 * (1 + AGREEMENT_RTOL / 2))
     assert rec.fs_source == "given"
     with pytest.raises(InputFileError, match=r"given fs 10200 Hz disagrees with 10000 Hz from "
                                              r"time column 'time' by 2\.0% \(> 1%\)"):
-        load_recording(p, fs_hz=10200)
+        load_recording(p, fs=10200)
 
 
 def test_csv_time_not_increasing_names_line(tmp_path):
@@ -211,15 +211,15 @@ def test_csv_ragged_row_after_first_chunk(tmp_path):
     p = tmp_path / "rag2.csv"
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"rag2\.csv:66001: ragged row: 3 field\(s\), expected 2"):
-        load_recording(p, fs_hz=1000, column="b")
+        load_recording(p, fs=1000, column="b")
     lines[66000] = "0.1"
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"rag2\.csv:66001: ragged row: 1 field\(s\), expected 2"):
-        load_recording(p, fs_hz=1000, column="b")
+        load_recording(p, fs=1000, column="b")
     lines[66000] = "0.1;x"
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"rag2\.csv:66001: text in numeric column 'b': 'x'"):
-        load_recording(p, fs_hz=1000, column="b")
+        load_recording(p, fs=1000, column="b")
 
 
 def test_csv_text_in_numeric_column_names_line(tmp_path):
@@ -233,12 +233,12 @@ def test_csv_empty_field_names_line(tmp_path):
     p = tmp_path / "hole.csv"
     p.write_text("a;b\n1;2\n3;\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"hole\.csv:3: text in numeric column 'b': '\(empty field\)'"):
-        load_recording(p, fs_hz=10, column="b")
+        load_recording(p, fs=10, column="b")
     p.write_text("a;b;\n1;2;\n3;4;\n", encoding="utf-8")  # trailing delimiters make no column
-    np.testing.assert_array_equal(load_recording(p, fs_hz=10, column="b").signal, [2, 4])
+    np.testing.assert_array_equal(load_recording(p, fs=10, column="b").signal, [2, 4])
     p.write_text("a;b;c\n1;2;3\n3;;5\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"hole\.csv:3: text in numeric column 'b': '\(empty field\)'"):
-        load_recording(p, fs_hz=10, column="b")
+        load_recording(p, fs=10, column="b")
 
 
 def test_csv_second_header_line_is_text_error(tmp_path):
@@ -266,7 +266,7 @@ def test_csv_wrong_delimiter(tmp_path):
     p = tmp_path / "pipe.csv"
     p.write_text("time|x\n0|1\n0.001|2\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"pipe\.csv:2: no numeric column .*wrong delimiter\?"):
-        load_recording(p, fs_hz=1000)
+        load_recording(p, fs=1000)
     p.write_text("time,x\n0;1\n0.001;2\n", encoding="utf-8")
     with pytest.raises(InputFileError, match=r"header has 1 field\(s\) but the first data row has 2 "
                                              r"\(delimiter semicolon\)"):
@@ -290,7 +290,7 @@ def test_csv_late_latin1_bytes_fall_back(tmp_path):
     body = "x\n" + "0.5\n-0.5\n" * 20000 + "# Messung gepr\u00fcft\n1.0\n"
     p.write_bytes(body.encode("latin-1"))
     assert len(body) > 65536
-    rec = load_recording(p, fs_hz=1000)
+    rec = load_recording(p, fs=1000)
     assert rec.n_samples == 40001 and rec.signal[-1] == 1.0
     assert any("read as latin-1" in line for line in rec.info)
 
@@ -298,7 +298,7 @@ def test_csv_late_latin1_bytes_fall_back(tmp_path):
 def test_csv_single_decimal_comma_column_with_header(tmp_path):
     p = tmp_path / "dc1.csv"
     p.write_text("Beschleunigung\n1,5\n-2,25\n3,0\n", encoding="utf-8")
-    np.testing.assert_array_equal(load_recording(p, fs_hz=100).signal, [1.5, -2.25, 3.0])
+    np.testing.assert_array_equal(load_recording(p, fs=100).signal, [1.5, -2.25, 3.0])
 
 
 def test_csv_binary_garbage(tmp_path):
@@ -315,12 +315,12 @@ def test_csv_nan_and_inf_are_signal_errors(tmp_path):
     p = tmp_path / "nan.csv"
     p.write_text("x\n1\n2\nnan\n4\ninf\n", encoding="utf-8")
     with pytest.raises(SignalError, match=r"2 non-finite sample\(s\) \(NaN/Inf\), first at index 2"):
-        load_recording(p, fs_hz=100)
+        load_recording(p, fs=100)
 
 
 def test_csv_integer_counts_are_reported(tmp_path):
     p = _write_csv(tmp_path / "counts.csv", [(v,) for v in (np.round(_sine(50) * 1000)).astype(int)])
-    rec = load_recording(p, fs_hz=1000)
+    rec = load_recording(p, fs=1000)
     assert rec.integer_counts and not rec.scale_known and rec.units is None
     assert any("integer counts with no scale" in line for line in rec.info)
 
@@ -328,7 +328,7 @@ def test_csv_integer_counts_are_reported(tmp_path):
 def test_csv_row_limit(tmp_path):
     p = _write_csv(tmp_path / "long.csv", [(f"{v:.3f}",) for v in _sine(500)])
     with pytest.raises(InputFileError, match=r"more than 100 rows \(limit\); split the file"):
-        load_recording(p, fs_hz=1000, max_samples=100)
+        load_recording(p, fs=1000, max_samples=100)
 
 
 def test_huge_file_is_refused_before_reading(tmp_path):
@@ -336,10 +336,10 @@ def test_huge_file_is_refused_before_reading(tmp_path):
     with open(p, "wb") as fh:  # sparse: no disk space used
         fh.truncate((1 << 30) + 1)
     with pytest.raises(InputFileError, match=r"file is 1024 MiB, above the 1024 MiB limit; split it"):
-        load_recording(p, fs_hz=1000)
+        load_recording(p, fs=1000)
     small = _write_csv(tmp_path / "small.csv", [(1,), (2,)])
     with pytest.raises(InputFileError, match=r"above the 0 MiB limit"):
-        load_recording(small, fs_hz=1000, max_bytes=3)
+        load_recording(small, fs=1000, max_bytes=3)
 
 
 # --------------------------------------------------------------------------------------------
@@ -356,10 +356,10 @@ def test_missing_file_and_folder_and_unknown_extension(tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"fs_hz": 0}, r"fs_hz=0 must be a positive finite number"),
-    ({"fs_hz": -5.0}, r"fs_hz=-5.0 must be a positive"),
-    ({"fs_hz": float("nan")}, r"fs_hz=nan must be a positive"),
-    ({"fs_hz": "fast"}, r"fs_hz='fast' must be a positive number"),
+    ({"fs": 0}, r"fs=0 must be a positive finite number"),
+    ({"fs": -5.0}, r"fs=-5.0 must be a positive"),
+    ({"fs": float("nan")}, r"fs=nan must be a positive"),
+    ({"fs": "fast"}, r"fs='fast' must be a positive number"),
     ({"shaft_speed_hz": 0}, r"shaft_speed_hz=0 must be a positive"),
     ({"channel": 1.5}, r"channel=1.5 must be a 0-based integer"),
     ({"column": 2.0}, r"column=2.0 must be a name or a 0-based integer"),
@@ -410,10 +410,10 @@ def test_wav_scipy_written_float_and_given_fs(tmp_path):
     p = tmp_path / "s.wav"
     x = _sine(1000).astype(np.float32)
     scipy.io.wavfile.write(p, 15360, x)
-    rec = load_recording(p, fs_hz=15360.0 * 1.005)
+    rec = load_recording(p, fs=15360.0 * 1.005)
     np.testing.assert_array_equal(rec.signal, x)
     with pytest.raises(InputFileError, match=r"given fs 16000 Hz disagrees with 15360 Hz from WAV header"):
-        load_recording(p, fs_hz=16000)
+        load_recording(p, fs=16000)
 
 
 def test_wav_several_channels_needs_channel(tmp_path):
@@ -493,13 +493,13 @@ def test_npz_key_choice_and_errors(tmp_path):
     np.savez(p, a=np.arange(10.0), b=np.arange(5.0), rpm=np.float64(1500.0))
     with pytest.raises(InputFileError, match=r"cannot tell which array is the signal; "
                                              r"it has: a \(10,\) float64, b \(5,\) float64"):
-        load_recording(p, fs_hz=100)
-    rec = load_recording(p, fs_hz=100, column="b")
+        load_recording(p, fs=100)
+    rec = load_recording(p, fs=100, column="b")
     np.testing.assert_array_equal(rec.signal, np.arange(5.0))
     assert rec.shaft_speed_hz == 25.0 and rec.speed_source == "npz key 'rpm' = 1500 rpm"
     with pytest.raises(InputFileError, match=r"key 'c' not in the file; it has: a "):
-        load_recording(p, fs_hz=100, column="c")
-    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs_hz"):
+        load_recording(p, fs=100, column="c")
+    with pytest.raises(InputFileError, match=r"does not state its sampling rate; pass fs"):
         load_recording(p, column="a")
 
 
@@ -509,48 +509,48 @@ def test_npz_two_d_needs_channel(tmp_path):
     np.savez(p, data=data)
     with pytest.raises(InputFileError, match=r"array 'data' has 3 channels "
                                              r"\(shape \(20, 3\)\); pass channel=0\.\.2"):
-        load_recording(p, fs_hz=100)
-    rec = load_recording(p, fs_hz=100, channel=1)
+        load_recording(p, fs=100)
+    rec = load_recording(p, fs=100, channel=1)
     np.testing.assert_array_equal(rec.signal, -np.arange(20.0))
     assert rec.channel == "data[1]"
     with pytest.raises(ParameterError, match=r"channel=5 out of range"):
-        load_recording(p, fs_hz=100, channel=5)
+        load_recording(p, fs=100, channel=5)
     np.savez(p, data=np.zeros((2, 3, 4)))
     with pytest.raises(InputFileError, match=r"shape \(2, 3, 4\); expected a vector"):
-        load_recording(p, fs_hz=100)
+        load_recording(p, fs=100)
 
 
 def test_npz_non_numeric_and_pickled_and_corrupt(tmp_path):
     p = tmp_path / "c.npz"
     np.savez(p, x=np.array([1 + 2j, 3j]))
     with pytest.raises(InputFileError, match=r"'x' holds complex numbers"):
-        load_recording(p, fs_hz=100, column="x")
+        load_recording(p, fs=100, column="x")
     np.savez(p, x=np.array([True, False]))
     with pytest.raises(InputFileError, match=r"'x' holds booleans"):
-        load_recording(p, fs_hz=100, column="x")
+        load_recording(p, fs=100, column="x")
     np.savez(p, x=np.array([{"a": 1}, None], dtype=object))
     with pytest.raises(InputFileError, match=r"cannot read array 'x'"):
-        load_recording(p, fs_hz=100, column="x")
+        load_recording(p, fs=100, column="x")
     p.write_bytes(b"PK\x03\x04" + bytes(100))
     with pytest.raises(InputFileError, match=r"not a readable \.npz file"):
-        load_recording(p, fs_hz=100)
+        load_recording(p, fs=100)
     with zipfile.ZipFile(p, "w") as zf:
         zf.writestr("readme.txt", "no arrays")
     with pytest.raises(InputFileError, match=r"the \.npz file holds no arrays"):
-        load_recording(p, fs_hz=100)
+        load_recording(p, fs=100)
 
 
 def test_npz_sample_limit_read_from_header(tmp_path):
     p = tmp_path / "big.npz"
     np.savez_compressed(p, x=np.zeros(5000))
     with pytest.raises(InputFileError, match=r"array 'x' has shape \(5000,\), above the 1000-sample limit"):
-        load_recording(p, fs_hz=100, max_samples=1000)
+        load_recording(p, fs=100, max_samples=1000)
 
 
 def test_npz_int_counts(tmp_path):
     p = tmp_path / "i.npz"
     np.savez(p, x=np.array([0, 5, -3, 100], dtype=np.int16))
-    rec = load_recording(p, fs_hz=100)
+    rec = load_recording(p, fs=100)
     assert rec.integer_counts and rec.sample_format == "int16"
     np.testing.assert_array_equal(rec.signal, [0, 5, -3, 100])
 
@@ -567,7 +567,7 @@ def test_npz_cwru_name_gives_rate_speed_bearing(tmp_path, name, fs, rpm):
     assert any("taken from the file name" in line for line in rec.info)
     with pytest.raises(InputFileError, match=rf"given fs 15000 Hz disagrees with {fs:g} Hz "
                                              r"from CWRU file name"):
-        load_recording(p, fs_hz=15000)
+        load_recording(p, fs=15000)
     with pytest.raises(InputFileError, match=r"given shaft speed 20 Hz \(1200 rpm\) disagrees"):
         load_recording(p, shaft_speed_hz=20)
     assert load_recording(p, column="FE").channel == "FE"
@@ -576,7 +576,7 @@ def test_npz_cwru_name_gives_rate_speed_bearing(tmp_path, name, fs, rpm):
 def test_npz_cwru_name_needs_cwru_keys(tmp_path):
     p = tmp_path / "1797_OR@6_21_DE12.npz"
     np.savez(p, signal=np.arange(10.0))
-    with pytest.raises(InputFileError, match="pass fs_hz"):
+    with pytest.raises(InputFileError, match="pass fs"):
         load_recording(p)
 
 
@@ -606,9 +606,9 @@ def test_mat_cwru_layout(tmp_path):
 def test_mat_cwru_without_rate_needs_fs(tmp_path):
     p = tmp_path / "x.mat"
     scipy.io.savemat(p, {"X105_DE_time": _sine(30)[:, None]})
-    with pytest.raises(InputFileError, match="does not state its sampling rate; pass fs_hz"):
+    with pytest.raises(InputFileError, match="does not state its sampling rate; pass fs"):
         load_recording(p)
-    rec = load_recording(p, fs_hz=12000)
+    rec = load_recording(p, fs=12000)
     assert rec.shaft_speed_hz is None
 
 
@@ -623,7 +623,7 @@ def test_mat_mfpt_layout(tmp_path):
     assert any("MFPT load 25 lb" in line for line in rec.info)
     with pytest.raises(InputFileError, match=r"given fs 50000 Hz disagrees with 48828 Hz "
                                              r"from MFPT bearing\.sr"):
-        load_recording(p, fs_hz=50000)
+        load_recording(p, fs=50000)
     scipy.io.savemat(p, {"bearing": {"sr": 10}})
     with pytest.raises(InputFileError, match=r"struct 'bearing' has no 'gs' signal"):
         load_recording(p)
@@ -638,12 +638,12 @@ def test_mat_generic_and_missing_variables(tmp_path):
     with pytest.raises(InputFileError, match=r"no CWRU \(X###_DE_time\) or MFPT "
                                              r"\(struct 'bearing'\) variables.*the file has: "
                                              r"a 1x5 double, b 1x7 double, note 1 char"):
-        load_recording(p, fs_hz=100)
-    assert load_recording(p, fs_hz=100, column="b").n_samples == 7
+        load_recording(p, fs=100)
+    assert load_recording(p, fs=100, column="b").n_samples == 7
     with pytest.raises(InputFileError, match=r"variable 'zz' not in the file; it has: a "):
-        load_recording(p, fs_hz=100, column="zz")
+        load_recording(p, fs=100, column="zz")
     with pytest.raises(InputFileError, match=r"variable 'note' is not a numeric array"):
-        load_recording(p, fs_hz=100, column="note")
+        load_recording(p, fs=100, column="note")
 
 
 def test_mat_v73_and_garbage(tmp_path):
@@ -733,7 +733,7 @@ def test_simulator_files_round_trip(tmp_path, ext):
     from simulator import simulate_record
     from spall_io.records import write_record
 
-    sim = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs_hz=FS, n_samples=1024, seed=3)
+    sim = simulate_record(2e-3, shaft_speed_hz=25.0, bearing="6307", fs=FS, n_samples=1024, seed=3)
     data_path, side_path = write_record(sim, tmp_path / f"sim.{ext}")
     for path in (data_path, side_path):
         rec = load_recording(path)
@@ -747,7 +747,7 @@ def test_simulator_files_round_trip(tmp_path, ext):
 
 def test_recording_is_frozen(tmp_path):
     p = _write_csv(tmp_path / "f.csv", [(1,), (2,)])
-    rec = load_recording(p, fs_hz=10)
+    rec = load_recording(p, fs=10)
     with pytest.raises(AttributeError):
         rec.fs_hz = 5  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):

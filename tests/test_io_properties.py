@@ -66,7 +66,7 @@ def test_random_bytes_raise_only_documented_errors(folder, ext, data):
     path = folder / f"bytes_{ext}.{ext}"
     path.write_bytes(prefix + body)
     kwargs = data.draw(st.fixed_dictionaries({}, optional={
-        "fs_hz": st.floats(1.0, 1e6), "column": st.sampled_from([0, 1, -1, "x", "DE", "time_s"]),
+        "fs": st.floats(1.0, 1e6), "column": st.sampled_from([0, 1, -1, "x", "DE", "time_s"]),
         "channel": st.integers(-2, 3)}))
     _load(path, **kwargs)
 
@@ -80,7 +80,7 @@ _TEXT = st.text(alphabet=st.sampled_from(list("0123456789.,;\t -+eEnaifx\n\r#\"'
 def test_random_csv_text(folder, text, fs, column):
     path = folder / "text.csv"
     path.write_text(text, encoding="utf-8")
-    _load(path, fs_hz=fs, column=column)
+    _load(path, fs=fs, column=column)
 
 
 @SETTINGS
@@ -101,7 +101,7 @@ def test_structured_csv_round_trip_or_documented_error(folder, values, delim, he
     lines += [delim.join(row) for row in cells]
     path = folder / "struct.csv"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    rec = _load(path, fs_hz=1000.0, column=n_cols - 1)
+    rec = _load(path, fs=1000.0, column=n_cols - 1)
     # one headerless decimal-comma column ("0,5") is read as two comma-separated columns: ambiguous
     ambiguous = n_cols == 1 and decimal_comma and delim != "," and not header
     if rec is not None and corrupt is None and not ambiguous:
@@ -141,18 +141,18 @@ def test_random_arrays_in_npz_mat_csv(folder, arr, channel):
 
     npz = folder / "arr.npz"
     np.savez(npz, x=arr)
-    _load(npz, fs_hz=1000.0, channel=channel)
+    _load(npz, fs=1000.0, channel=channel)
     mat = folder / "arr.mat"
     try:
         scipy.io.savemat(mat, {"x": arr})
     except (ValueError, TypeError):  # savemat itself refuses some shapes; not what is under test
         pass
     else:
-        _load(mat, fs_hz=1000.0, channel=channel)
+        _load(mat, fs=1000.0, channel=channel)
     if arr.dtype.kind in "fiu" and arr.ndim == 2 and arr.size:
         csv = folder / "arr.csv"
         np.savetxt(csv, arr, delimiter=",")
-        rec = _load(csv, fs_hz=1000.0, column=None if channel is None else channel)
+        rec = _load(csv, fs=1000.0, column=None if channel is None else channel)
         if rec is not None and arr.shape[1] == 1:
             np.testing.assert_allclose(rec.signal, arr[:, 0].astype(np.float64), rtol=1e-15)
 

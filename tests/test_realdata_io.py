@@ -37,10 +37,10 @@ def test_cwru_npz_other_channels_and_given_fs(real_data_dir):
     de = load_recording(path)
     fe = load_recording(path, column="FE")
     assert fe.n_samples == de.n_samples and not np.array_equal(fe.signal, de.signal)
-    assert load_recording(path, fs_hz=12050.0).fs_hz == 12050.0  # within 1 %
+    assert load_recording(path, fs=12050.0).fs_hz == 12050.0  # within 1 %
     with pytest.raises(InputFileError, match=r"given fs 12500 Hz disagrees with 12000 Hz "
                                              r"from CWRU file name"):
-        load_recording(path, fs_hz=12500.0)
+        load_recording(path, fs=12500.0)
 
 
 def test_cwru_mat_mirror_12k(real_data_dir):
@@ -81,10 +81,10 @@ def test_mfpt_struct(real_data_dir, name, load_lb):
 
 def test_mfpt_given_values_must_agree(real_data_dir):
     path = real_data_dir / "mfpt" / "OuterRaceFault_vload_1.mat"
-    assert load_recording(path, fs_hz=48828.0 * 1.009).fs_source == "given"
+    assert load_recording(path, fs=48828.0 * 1.009).fs_source == "given"
     with pytest.raises(InputFileError, match=r"given fs 48000 Hz disagrees with 48828 Hz "
                                              r"from MFPT bearing\.sr by 1\.7% \(> 1%\)"):
-        load_recording(path, fs_hz=48000.0)
+        load_recording(path, fs=48000.0)
     with pytest.raises(InputFileError, match=r"given shaft speed 29\.95 Hz \(1797 rpm\) "
                                              r"disagrees with 25 Hz"):
         load_recording(path, shaft_speed_hz=1797 / 60)

@@ -92,7 +92,7 @@ def test_labels_follow_the_kinematics(rig_2mm):
 
 def test_paper_eq12_sixth_ball_enters_at_2pi_over_nb_wc():
     # Cui et al. Eq. 12: with φ0 = π and φd = π/2 ball 6 enters at model time t = 2π/(nb·ωc)
-    rec = simulate_record(0.5e-3, fs_hz=983040.0, oversample=1, n_samples=5000, settle_s=0.01)
+    rec = simulate_record(0.5e-3, fs=983040.0, oversample=1, n_samples=5000, settle_s=0.01)
     assert rec.model_time_of_first_sample_s == math.ceil(0.01 * 983040) / 983040  # whole samples
     assert rec.ball_index.tolist() == [6]
     t_model = rec.entries_s[0] + rec.model_time_of_first_sample_s
@@ -115,7 +115,7 @@ def test_a_is_a_downward_step_and_b_a_larger_upward_step(rig_2mm):
 
 def test_kinks_in_raw_yb_have_the_step_signs():
     fs = 983040.0
-    rec = simulate_record(2e-3, fs_hz=fs, oversample=1, n_samples=round(0.03 * fs), keep_outer_race=True)
+    rec = simulate_record(2e-3, fs=fs, oversample=1, n_samples=round(0.03 * fs), keep_outer_race=True)
     p = detect_passages(rec.clean_signal, fs)
     assert p.entries_s.size == rec.n_passages == 3
     assert np.all(p.entry_jumps < 0) and np.all(p.exit_jumps > 0)
@@ -199,7 +199,7 @@ def test_slip_jitters_passages_but_not_t_ab():
 
 def test_slip_labels_follow_the_signal():
     fs = 983040.0
-    rec = simulate_record(2e-3, fs_hz=fs, oversample=1, n_samples=round(0.045 * fs), slip=0.02, seed=4)
+    rec = simulate_record(2e-3, fs=fs, oversample=1, n_samples=round(0.045 * fs), slip=0.02, seed=4)
     p = detect_passages(rec.clean_signal, fs)
     assert p.entries_s.size == rec.n_passages >= 3
     assert np.ptp(np.diff(rec.entries_s)) > 20e-6  # the jitter is real ...
@@ -240,7 +240,7 @@ def test_sidecar_is_json_ready(rig_2mm):
         ({"width_m": 14e-3}, "smaller than the ball diameter 0.014 m"),
         ({"width_m": 2.0}, "smaller than the ball diameter"),
         ({"oversample": 4}, r"internal rate .* 61440 Hz cannot be used.*oversample to >= 7"),
-        ({"fs_hz": 2e6, "oversample": 16}, "lower fs_hz or oversample"),
+        ({"fs": 2e6, "oversample": 16}, "lower fs or oversample"),
         ({"bearing": "6308"}, "unknown bearing '6308'"),
         ({"slip": 0.5}, r"slip=0\.5 must be finite in \[0, 0\.1\]"),
         ({"n_samples": 8}, "n_samples=8 must be an integer >= 16"),

@@ -78,7 +78,7 @@ def test_write_record_unknown_extension(tmp_path, rec):
 
 
 def test_wav_rounds_a_non_integer_rate(tmp_path, caplog):
-    rec = simulate_record(2e-3, fs_hz=15360.5, n_samples=256)
+    rec = simulate_record(2e-3, fs=15360.5, n_samples=256)
     with caplog.at_level(logging.WARNING, logger="spall_io.records"):
         data, side = write_record(rec, tmp_path / "r.wav")
     assert "written as 15360 Hz" in caplog.text

@@ -49,7 +49,7 @@ def test_table2_theory_column_at_the_paper_speed(width_mm, theory_s, ab_paper_s,
 
 @pytest.mark.parametrize(("width_mm", "theory_s", "ab_paper_s", "ab_err_paper"), TABLE2)
 def test_table2_ab_found_in_the_simulated_signal(width_mm, theory_s, ab_paper_s, ab_err_paper):
-    rec = simulate_record(width_mm * 1e-3, fs_hz=FS_RAW, oversample=1, n_samples=round(0.018 * FS_RAW))
+    rec = simulate_record(width_mm * 1e-3, fs=FS_RAW, oversample=1, n_samples=round(0.018 * FS_RAW))
     truth = float(width_to_t_ab(width_mm * 1e-3, G, 25.0))  # Δφd/ωc, exact asin, 1500 rpm
     assert rec.t_ab_s == pytest.approx(truth, rel=1e-12)
     found = detect_passages(rec.clean_signal, FS_RAW)
@@ -65,7 +65,7 @@ def test_table2_ab_found_in_the_simulated_signal(width_mm, theory_s, ab_paper_s,
 def test_b_minus_c_error_falls_with_width():
     errors = []
     for width_mm in (0.2, 0.5, 2.0, 5.0):
-        rec = simulate_record(width_mm * 1e-3, fs_hz=FS_RAW, oversample=1, n_samples=round(0.006 * FS_RAW))
+        rec = simulate_record(width_mm * 1e-3, fs=FS_RAW, oversample=1, n_samples=round(0.006 * FS_RAW))
         found = detect_passages(rec.clean_signal, FS_RAW)
         errors.append(float(abs(found.t_bc_s[0] - rec.t_ab_s) / rec.t_ab_s))
     assert errors == sorted(errors, reverse=True)  # as in the paper's B–C column: 1085 % ... 35 %
@@ -77,7 +77,7 @@ def test_rk4_step_convergence_is_fourth_order():
     t_s = 0.016  # after 12.5 ms of settling: two passages of a 2 mm spall
     waves = []
     for fs in (245760.0, 491520.0, 983040.0):
-        rec = simulate_record(2e-3, fs_hz=fs, oversample=1, n_samples=round(t_s * fs), settle_s=0.0125)
+        rec = simulate_record(2e-3, fs=fs, oversample=1, n_samples=round(t_s * fs), settle_s=0.0125)
         assert rec.n_passages >= 1
         waves.append(rec.clean_signal[:: round(fs / 245760.0)])
     n = min(w.size for w in waves)

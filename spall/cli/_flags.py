@@ -17,7 +17,7 @@ _FLAGS = [
     (re.compile(r"\bfs(_hz)?=HZ\b"), "--fs HZ"),
     (re.compile(r"\bshaft_speed_hz=HZ\b"), "--rpm RPM or --shaft-hz HZ"),
     (re.compile(r"\bcheck shaft_speed_hz and fs\b"), "check --rpm/--shaft-hz and --fs"),
-    (re.compile(r"\b(pass|drop) fs_hz\b"), r"\1 --fs"),
+    (re.compile(r"\b(pass|drop) fs(_hz)?\b"), r"\1 --fs"),
     (re.compile(r"\bdrop shaft_speed_hz\b"), "drop --rpm/--shaft-hz"),
     (re.compile(r"\bbearing=(6307\|6205\|mfpt\|PATH\.json|PATH\.json)"), r"--bearing \1"),
     (re.compile(r"\bcolumn=(NAME\|INDEX|NAME|INDEX|KEY)\b"), r"--column \1"),

@@ -70,7 +70,7 @@ def _one(path, args, pipeline):
         column = int(column)
     rec = load_recording(
         path,
-        fs_hz=args.fs,
+        fs=args.fs,
         shaft_speed_hz=shaft,
         column=column,
         channel=args.channel,

@@ -161,7 +161,7 @@ def run(args) -> int:
         width_mm / 1e3,
         shaft_speed_hz=args.rpm / 60.0,
         bearing=geometry,
-        fs_hz=args.fs,
+        fs=args.fs,
         n_samples=args.samples,
         oversample=args.oversample,
         snr_db=args.snr_db,
