@@ -45,6 +45,19 @@ MIN_ALIGN_LAG = 3
 #: Folded-energy smoothing (bins) and the peak-distance of pulse groups (bins).
 FOLD_SMOOTH_BINS = 5
 PEAK_DISTANCE_BINS = 6
+#: Energy smoothing before the fold (samples): the exit pulse's main lobe is about 3 samples wide.
+ENERGY_SMOOTH_SAMPLES = 3
+#: Fewest phase bins of the fold (a very short period still gets a usable phase histogram).
+MIN_FOLD_BINS = 8
+#: Search around each predicted exit beyond the jitter (samples): the pulse's own half-width.
+EXTRA_REACH_SAMPLES = 3.0
+#: Alignment passes: two on envelopes (no cycle ambiguity), then on the waveform; the first pass
+#: searches the full jitter, the later envelope and the last waveform pass only ±3 samples, the
+#: middle waveform passes at least ±10 samples (one ringing cycle of the 1.2–1.9 kHz mode at
+#: 15,360 Hz is 8–13 samples).
+N_ALIGN_PASSES, N_ENVELOPE_PASSES, FINE_LAG, CYCLE_LAG = 5, 2, 3, 10
+#: A's own pulse reaches this far before A (samples): no second defect is counted there.
+ENTRY_GUARD_SAMPLES = 8
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -167,14 +180,14 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     (k,) float array of sample positions, increasing.
     """
     p = float(period_samples)
-    energy = np.convolve(y * y, np.ones(3) / 3, mode="same")
-    n_bins = max(round(p), 8)
+    energy = np.convolve(y * y, np.ones(ENERGY_SMOOTH_SAMPLES) / ENERGY_SMOOTH_SAMPLES, mode="same")
+    n_bins = max(round(p), MIN_FOLD_BINS)
     phase = np.floor(np.mod(np.arange(y.size), p) / p * n_bins).astype(int) % n_bins
     folded = np.bincount(phase, weights=energy, minlength=n_bins)
     folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
                          mode="valid")
     phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
-    reach = passage_jitter * p + 3.0
+    reach = passage_jitter * p + EXTRA_REACH_SAMPLES
     out = []
     k = 0
     while phi + k * p < y.size:
@@ -186,7 +199,7 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     return np.asarray(out, dtype=float)
 
 
-def _align(y, anchors, pre, length, max_lag, n_iter=5):
+def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
     """Refine anchors by cross-correlation with the running average of ``y``.
 
     ``y`` is the record band-passed around its event energy (the ringing the steps excite carries most
@@ -199,12 +212,12 @@ def _align(y, anchors, pre, length, max_lag, n_iter=5):
     for it in range(n_iter):
         windows = _windows(y, anchors - pre, length)
         ref = windows.mean(axis=0)
-        if it < 2:
+        if it < N_ENVELOPE_PASSES:
             env = np.abs(signal.hilbert(windows, axis=1))
-            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else 3)
+            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else FINE_LAG)
         else:
             # wide enough to undo a slip of one ringing cycle left by the envelope passes
-            lags = _xcorr_lags(windows, ref, max(max_lag, 10) if it < n_iter - 1 else 3)
+            lags = _xcorr_lags(windows, ref, max(max_lag, CYCLE_LAG) if it < n_iter - 1 else FINE_LAG)
         anchors = anchors + lags
     return anchors
 
@@ -235,7 +248,7 @@ def other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25)
     the passage window is not missed), and peaks outside ``[A − 8, B + after_b]`` reaching
     ``rel_height`` of the exit pulse's energy are counted.
     """
-    n_bins = max(round(period), 8)
+    n_bins = max(round(period), MIN_FOLD_BINS)
     phase = np.mod(np.arange(y.size) - origin, period)
     bins = np.minimum((phase / period * n_bins).astype(int), n_bins - 1)
     counts = np.bincount(bins, minlength=n_bins)
@@ -243,7 +256,7 @@ def other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25)
     folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
                          mode="valid")
     centre = np.arange(n_bins) * period / n_bins
-    guard = (centre > t_a - 8) & (centre < t_b + after_b)
+    guard = (centre > t_a - ENTRY_GUARD_SAMPLES) & (centre < t_b + after_b)
     if not guard.any():
         return 0
     # above the noise floor (the median bin) by a share of the exit pulse, and beyond what averaging
