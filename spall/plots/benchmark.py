@@ -12,6 +12,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from spall.fileio import atomic_path
+from spall.plots import palette
 
 __all__ = ["plot_error_vs_snr", "plot_error_vs_width", "save_figure"]
 
@@ -46,7 +47,7 @@ def plot_error_vs_width(
         lines[row["snr_db"]].append(row)
     for i, snr in enumerate(sorted(lines, key=lambda s: -s)):
         rows = sorted(lines[snr], key=lambda r: r["width_mm_true"])
-        colour = f"C{i}"
+        colour = palette.series(i)
         pts = [(r["width_mm_true"], r[statistic]) for r in rows if _finite(r.get(statistic))]
         if pts:
             ax.plot(*zip(*pts, strict=True), "o-", color=colour, label=f"physics, {_snr_label(snr)}")
@@ -63,7 +64,7 @@ def plot_error_vs_width(
     ax.set_title(f"Width error: physics (resolvable records) vs learned{held}", fontsize="medium")
     ax.grid(True, which="both", alpha=0.3)
     if ax.lines:
-        ax.legend(fontsize="small", ncol=2)
+        ax.legend(fontsize=palette.LEGEND_FONTSIZE, ncol=2)
     return fig
 
 
@@ -85,7 +86,7 @@ def plot_error_vs_snr(by_resonance_snr: list[dict], *, statistic: str = "median_
     ax2 = None  # second axis for the share of unresolvable records, made when needed
     for i, res in enumerate(sorted(groups)):
         rows = sorted(groups[res], key=lambda r: r["snr_db"])
-        colour = f"C{i}"
+        colour = palette.series(i)
 
         def x_of(r):
             return inf_x if r["snr_db"] == math.inf else r["snr_db"]
@@ -116,11 +117,11 @@ def plot_error_vs_snr(by_resonance_snr: list[dict], *, statistic: str = "median_
     ax.set_title("Width error against SNR")
     ax.grid(True, which="both", alpha=0.3)
     if ax.lines:
-        ax.legend(fontsize="small")
+        ax.legend(fontsize=palette.LEGEND_FONTSIZE)
     return fig
 
 
-def save_figure(fig: Figure, path, *, dpi: int = 120) -> Path:
+def save_figure(fig: Figure, path, *, dpi: int = palette.FIGURE_DPI) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically."""
     path = Path(path)
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:

@@ -23,6 +23,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from spall.fileio import atomic_path
+from spall.plots import palette
 
 __all__ = [
     "plot_accuracy",
@@ -36,10 +37,10 @@ __all__ = [
     "save_png",
 ]
 
-_A, _B, _C = "tab:green", "tab:red", "tab:purple"
+_A, _B, _C = palette.A, palette.B, palette.C
 
 
-def save_png(fig: Figure, path, *, dpi: int = 90):
+def save_png(fig: Figure, path, *, dpi: int = palette.FIGURE_DPI):
     """Write ``fig`` to ``path`` as PNG, atomically; returns the path."""
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         fig.savefig(fh, format="png", dpi=dpi, metadata={"Software": None})
@@ -73,7 +74,7 @@ def plot_responses(records, *, n_periods: float = 2.2) -> Figure:
     r0 = records[0][1]
     fig.suptitle(
         f"Noise-free response (resonator {r0.resonance_hz / 1e3:g} kHz, {r0.rpm:.2f} rpm, raw rate "
-        f"{r0.fs_hz / 1e3:g} kHz); green = A found, red = B found",
+        f"{r0.fs_hz / 1e3:g} kHz); green = A found, orange-red = B found",
         fontsize=9,
     )
     return fig
@@ -113,7 +114,7 @@ def plot_passages(records, *, before_s: float = 0.25e-3, after_s: float = 0.6e-3
         ax.set_title(f"L = {w:g} mm, true T_AB = {rec.t_ab_s * 1e6:.2f} µs", fontsize=9, loc="left")
         ax.set_xlabel("time (ms)", fontsize=8)
         ax.set_ylabel("yb'' (m/s²)", fontsize=8)
-        ax.legend(fontsize=6.5, loc="upper left")
+        ax.legend(fontsize=palette.LEGEND_FONTSIZE, loc="upper left")
     return fig
 
 
@@ -144,7 +145,7 @@ def plot_table2(rows) -> Figure:
     ax.set_ylabel("|error| against Δφd/ωc (%)")
     ax.set_title(f"Table 2: entry–exit (A–B) against exit–first-maximum (B–C), {rows[0].rpm:.2f} rpm",
                  fontsize=9)
-    ax.legend(fontsize=7, ncol=4, loc="upper right")
+    ax.legend(fontsize=palette.LEGEND_FONTSIZE, ncol=4, loc="upper right")
     ax.grid(axis="y", which="major", alpha=0.3)
     return fig
 
@@ -183,7 +184,7 @@ def plot_rig(items, *, margin_samples: int = 12) -> Figure:
         m = (t >= a - margin_samples / fs) & (t <= b + 1.5 * margin_samples / fs)
         ax_zoom.plot(t[m] * 1e3, x[m], ".-", lw=0.8, ms=3, color="0.25", label="record")
         if it.get("clean") is not None:
-            ax_zoom.plot(t[m] * 1e3, np.asarray(it["clean"])[m], lw=0.9, color="tab:blue", alpha=0.7,
+            ax_zoom.plot(t[m] * 1e3, np.asarray(it["clean"])[m], lw=0.9, color=palette.CLEAN, alpha=0.7,
                          label="noise-free")
         ax_zoom.axvline(a * 1e3, color=_A, lw=3, alpha=0.35, label="true A, B")
         ax_zoom.axvline(b * 1e3, color=_B, lw=3, alpha=0.35)
@@ -194,7 +195,7 @@ def plot_rig(items, *, margin_samples: int = 12) -> Figure:
                 ax_zoom.axvline(est_b[j] * 1e3, color=_B, lw=1, ls="--")
         ax_zoom.set_title(f"passage {k + 1}: true T_AB = {(b - a) * 1e6:.1f} µs = {(b - a) * fs:.2f} samples",
                           fontsize=8.5, loc="left")
-        ax_zoom.legend(fontsize=6.5, loc="lower right")
+        ax_zoom.legend(fontsize=palette.LEGEND_FONTSIZE, loc="lower right")
     axes[-1, 0].set_xlabel("time (s)")
     axes[-1, 1].set_xlabel("time (ms)")
     return fig
@@ -227,7 +228,7 @@ def plot_table3(rows, *, fs_hz: float) -> Figure:
         lo = np.array([(r["t_ab_ci_s"][0] - r["truth_t_ab_s"]) * fs_hz for r in sel])
         hi = np.array([(r["t_ab_ci_s"][1] - r["truth_t_ab_s"]) * fs_hz for r in sel])
         has_w = np.array([r.get("width_est_mm") is not None for r in sel])
-        color = f"C{j}"
+        color = palette.series(j)
         ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt="none", capsize=3, color=color)
         ax.plot(x[has_w], y[has_w], "o", ms=4, color=color, label=f"ours, {cond}")
         ax.plot(x[~has_w], y[~has_w], "o", ms=5, mfc="none", color=color)
@@ -249,7 +250,7 @@ def plot_table3(rows, *, fs_hz: float) -> Figure:
     ax.set_xlabel("L (mm)")
     ax.set_ylabel(f"T_AB error (samples at {fs_hz:g} Hz)")
     ax.set_title("Table 3: T_AB error, ours (95 % interval) and the paper's experiment", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=palette.LEGEND_FONTSIZE, loc="best")
     return fig
 
 
@@ -273,13 +274,13 @@ def plot_kurtogram(kurtogram, *, band_hz=None, title: str = "") -> Figure:
     )
     ax.set_yticks(range(levels.size), [f"{v:.1f}" for v in levels], fontsize=7)
     ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("level")
+    ax.set_ylabel("decomposition level")
     fig.colorbar(im, ax=ax, label="spectral kurtosis")
     lo, hi = kurtogram.best_band_hz
     ax.axvspan(lo, hi, ymin=0, ymax=1, fill=False, ec="w", ls=":", lw=1.2, label="kurtosis maximum")
     if band_hz is not None:
-        ax.axvspan(band_hz[0], band_hz[1], fill=False, ec="tab:red", lw=1.8, label="selected band")
-    ax.legend(fontsize=7, loc="lower right")
+        ax.axvspan(band_hz[0], band_hz[1], fill=False, ec=palette.SELECTED, lw=1.8, label="selected band")
+    ax.legend(fontsize=palette.LEGEND_FONTSIZE, loc="lower right")
     ax.set_title(title or "Fast kurtogram", fontsize=9)
     return fig
 
@@ -307,16 +308,16 @@ def plot_ses(f_hz, ses, *, fault_frequency_hz: float | None, expected_frequency_
     top = float(s[m].max()) if np.any(m) else 1.0
     if expected_frequency_hz:
         for k in range(1, n_harmonics + 1):
-            ax.axvline(k * expected_frequency_hz, color="tab:blue", ls=":", lw=0.9,
+            ax.axvline(k * expected_frequency_hz, color=palette.NOMINAL, ls=":", lw=0.9,
                        label="nominal BPFO × k" if k == 1 else None)
     if fault_frequency_hz:
         ks = np.arange(1, n_harmonics + 1)
-        ax.plot(ks * fault_frequency_hz, np.full(ks.size, 1.04 * top), "v", color="tab:red", ms=6,
+        ax.plot(ks * fault_frequency_hz, np.full(ks.size, 1.04 * top), "v", color=palette.MEASURED, ms=6,
                 label=f"measured {fault_frequency_hz:.3f} Hz × k")
     ax.set_xlim(0, f_max)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("SES ((m/s²)²)")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=palette.LEGEND_FONTSIZE, loc="upper right")
     ax.set_title(title or "Squared-envelope spectrum", fontsize=9)
     return fig
 
@@ -342,9 +343,9 @@ def plot_accuracy(cells) -> Figure:
         return math.nan if v is None else float(v)
 
     colors = {}
-    for s in snrs:
+    for i, s in enumerate(snrs):
         line, = ax_w.plot(widths, [value(w, s, "median_abs_error_pct") for w in widths], "o-", ms=4,
-                          label="noise-free" if math.isinf(s) else f"{s:g} dB")
+                          color=palette.series(i), label="noise-free" if math.isinf(s) else f"{s:g} dB")
         colors[s] = line.get_color()
         ml = [value(w, s, "ml_median_abs_error_pct") for w in widths]
         if np.any(np.isfinite(ml)):
@@ -354,11 +355,13 @@ def plot_accuracy(cells) -> Figure:
     positive = any(value(w, s, "median_abs_error_pct") > 0 for w in widths for s in snrs)
     if positive:  # a log axis without a positive value warns and shows nothing
         ax_w.set_yscale("log")
-    ax_w.legend(fontsize=7, title="SNR (dashed: learned baseline)", title_fontsize=7)
+    ax_w.legend(fontsize=palette.LEGEND_FONTSIZE, title="SNR (dashed: learned baseline)",
+                title_fontsize=palette.LEGEND_FONTSIZE)
     ax_w.grid(alpha=0.3, which="both")
     xs = np.arange(len(snrs))
-    for w in widths:
-        ax_s.plot(xs, [value(w, s, "median_abs_error_pct") for s in snrs], "o-", ms=4, label=f"{w:g} mm")
+    for i, w in enumerate(widths):
+        ax_s.plot(xs, [value(w, s, "median_abs_error_pct") for s in snrs], "o-", ms=4,
+                  color=palette.series(i), label=f"{w:g} mm")
     ax_s.set_xticks(xs, ["∞" if math.isinf(s) else f"{s:g}" for s in snrs])
     ax_s.set_xlabel("SNR (dB)")
     if positive:
@@ -366,7 +369,7 @@ def plot_accuracy(cells) -> Figure:
     else:
         for ax in (ax_w, ax_s):
             ax.text(0.5, 0.5, "no record got a width", ha="center", transform=ax.transAxes)
-    ax_s.legend(fontsize=7, ncol=2)
+    ax_s.legend(fontsize=palette.LEGEND_FONTSIZE, ncol=2)
     ax_s.grid(alpha=0.3, which="both")
     fig.suptitle("Accuracy of the width (median over the records with a width reported)", fontsize=9)
     return fig

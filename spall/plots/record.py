@@ -6,6 +6,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from spall.fileio import atomic_path
+from spall.plots import palette
 
 __all__ = ["plot_record", "save_record_plot"]
 
@@ -13,7 +14,8 @@ __all__ = ["plot_record", "save_record_plot"]
 def plot_record(rec, *, passage: int | None = None) -> Figure:
     """Plot a :class:`simulator.SimulatedRecord`.
 
-    Top: the whole record with the labelled entries (A, green) and exits (B, red). Bottom: one
+    Top: the whole record with the labelled entries (A) and exits (B), in the colours of
+    :mod:`spall.plots.palette`. Bottom: one
     passage magnified (measured and, if noisy, clean signal), with A, B and T_AB annotated.
 
     Parameters
@@ -30,10 +32,10 @@ def plot_record(rec, *, passage: int | None = None) -> Figure:
     ax_full, ax_zoom = fig.subplots(2, 1, height_ratios=[1, 1.2])
     t = rec.time_s
     noisy = rec.snr_db is not None
-    ax_full.plot(t, rec.signal, lw=0.5, color="0.25", label="measured" if noisy else "signal")
+    ax_full.plot(t, rec.signal, lw=0.5, color=palette.SIGNAL, label="measured" if noisy else "signal")
     for i, (a, b) in enumerate(zip(rec.entries_s, rec.exits_s, strict=True)):
-        ax_full.axvline(a, color="tab:green", lw=0.6, alpha=0.8, label="entry A" if i == 0 else None)
-        ax_full.axvline(b, color="tab:red", lw=0.6, alpha=0.8, label="exit B" if i == 0 else None)
+        ax_full.axvline(a, color=palette.A, lw=0.6, alpha=0.8, label="entry A" if i == 0 else None)
+        ax_full.axvline(b, color=palette.B, lw=0.6, alpha=0.8, label="exit B" if i == 0 else None)
     snr = "no noise" if not noisy else f"SNR {rec.snr_db:g} dB"
     ax_full.set_title(
         f"{rec.bearing.name}, L = {rec.width_m * 1e3:g} mm, {rec.rpm:g} rpm, fs = {rec.fs_hz:g} Hz, {snr}, "
@@ -43,7 +45,7 @@ def plot_record(rec, *, passage: int | None = None) -> Figure:
     ax_full.set_xlabel("time (s)")
     ax_full.set_ylabel("acceleration (m/s²)")
     ax_full.set_xlim(t[0], t[-1])
-    ax_full.legend(loc="upper right", fontsize=8)
+    ax_full.legend(loc="upper right", fontsize=palette.LEGEND_FONTSIZE)
 
     n = rec.entries_s.size
     if n == 0:
@@ -64,12 +66,13 @@ def plot_record(rec, *, passage: int | None = None) -> Figure:
     lo, hi = a - max(1.0 * span, 10 / rec.fs_hz), b + max(1.5 * span, 15 / rec.fs_hz)
     m = (t >= lo) & (t <= hi)
     ax_zoom.plot(
-        t[m] * 1e3, rec.signal[m], ".-", lw=0.8, ms=3, color="0.25", label="measured" if noisy else "signal"
+        t[m] * 1e3, rec.signal[m], ".-", lw=0.8, ms=3, color=palette.SIGNAL,
+        label="measured" if noisy else "signal",
     )
     if noisy:
-        ax_zoom.plot(t[m] * 1e3, rec.clean_signal[m], lw=1.0, color="tab:blue", alpha=0.8, label="clean")
-    ax_zoom.axvline(a * 1e3, color="tab:green", lw=1, label="A (entry)")
-    ax_zoom.axvline(b * 1e3, color="tab:red", lw=1, label="B (exit)")
+        ax_zoom.plot(t[m] * 1e3, rec.clean_signal[m], lw=1.0, color=palette.CLEAN, alpha=0.8, label="clean")
+    ax_zoom.axvline(a * 1e3, color=palette.A, lw=1, label="A (entry)")
+    ax_zoom.axvline(b * 1e3, color=palette.B, lw=1, label="B (exit)")
     ymax = float(np.max(rec.signal[m])) if np.any(m) else 1.0
     ax_zoom.annotate(
         "", xy=(b * 1e3, ymax), xytext=(a * 1e3, ymax), arrowprops={"arrowstyle": "<->", "color": "k"}
@@ -85,11 +88,11 @@ def plot_record(rec, *, passage: int | None = None) -> Figure:
     ax_zoom.set_title(f"passage {passage + 1} of {n} (ball {int(rec.ball_index[passage])})", fontsize=9)
     ax_zoom.set_xlabel("time (ms)")
     ax_zoom.set_ylabel("acceleration (m/s²)")
-    ax_zoom.legend(loc="lower right", fontsize=8)
+    ax_zoom.legend(loc="lower right", fontsize=palette.LEGEND_FONTSIZE)
     return fig
 
 
-def save_record_plot(rec, path, *, passage: int | None = None, dpi: int = 110):
+def save_record_plot(rec, path, *, passage: int | None = None, dpi: int = palette.FIGURE_DPI):
     """Write :func:`plot_record` to ``path`` (PNG), atomically."""
     fig = plot_record(rec, passage=passage)
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
