@@ -6,6 +6,9 @@ import argparse
 import math
 import sys
 
+#: Where ``--real`` writes without ``--out``: under reports/, which git ignores (never the repo root).
+DEFAULT_REAL_OUT = "reports/benchmark-real"
+
 EXAMPLES = """\
 examples:
   spall benchmark datasets/smoke
@@ -15,7 +18,8 @@ examples:
 
 Outputs (DIR/benchmark by default): results.csv (per record), summary_cells.csv (per grid cell),
 summary.json, summary.md, error_vs_width.png, error_vs_snr.png. With --real: real_results.json and
-real_summary.md (default --out benchmark-real). Existing outputs are refused unless --force.
+real_summary.md (default --out reports/benchmark-real, git-ignored). Existing outputs are refused
+unless --force.
 Exit codes: 0 done, 1 bad dataset / data folder / output, 2 usage error.
 """
 
@@ -62,16 +66,17 @@ def run(args) -> int:
         raise ParameterError(f"--workers {args.workers}: must be >= 1")
     progress = None if args.quiet else ProgressBar(label="files" if args.real else "records")
     if args.real:
+        out = args.out or DEFAULT_REAL_OUT
         res = run_real_benchmark(
             data_dir=args.data_dir,
-            out_dir=args.out or "benchmark-real",
+            out_dir=out,
             workers=args.workers,
             force=args.force,
             progress=progress,
         )
         for e in res["files"]:
             print(f"{e['file']}: {e['verdict']}", file=sys.stderr)
-        print(f"wrote {args.out or 'benchmark-real'}/real_results.json and real_summary.md", file=sys.stderr)
+        print(f"wrote {out}/real_results.json and real_summary.md", file=sys.stderr)
         return 0
     res = run_benchmark(
         args.dataset,
