@@ -65,6 +65,8 @@ class Diagnosis:
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
+    #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
+    shaft_speed_source: str | None = None
     stages: dict = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict:
@@ -74,6 +76,7 @@ class Diagnosis:
             "fs_hz": float(self.fs_hz),
             "n_samples": int(self.n_samples),
             "shaft_speed_hz": float(self.shaft_speed_hz),
+            "shaft_speed_source": self.shaft_speed_source,
             "bearing": self.bearing,
             "fault_type": self.fault_type,
             "fault_frequency_hz": _f(self.fault_frequency_hz),
@@ -96,33 +99,60 @@ class Diagnosis:
             "settings": _jsonable(self.settings),
         }
 
-    def summary(self) -> str:
-        """Short human summary (a few lines)."""
-        lines = [
-            f"{self.file or '<signal>'}: {self.n_samples} samples at {self.fs_hz:g} Hz, "
-            f"shaft {self.shaft_speed_hz:.3f} Hz, bearing {self.bearing.get('name', '?')}"
-        ]
+    def headline(self) -> str:
+        """The answer in one line: the width, or in plain words why there is none."""
+        kind = self.fault_type.replace("_", " ")
         if self.fault_type == "none":
-            lines.append("  no bearing fault found")
-        else:
+            return "no bearing fault found"
+        if self.fault_type != "outer_race":
+            return f"{kind} fault found — no spall width (sizing is for outer-race spalls only)"
+        if self.width_mm is not None:
+            ci = ""
+            if self.width_ci_mm is not None:
+                ci = f" (95 % interval {self.width_ci_mm[0]:.2f}–{self.width_ci_mm[1]:.2f} mm)"
+            return f"outer-race spall, width L = {self.width_mm:.2f} mm{ci}"
+        if self.width_upper_bound_mm is not None:
+            return (f"outer-race spall smaller than the record can resolve: L < "
+                    f"{self.width_upper_bound_mm:.2f} mm")
+        return "outer-race fault found — no width (see why below)"
+
+    def summary(self) -> str:
+        """Human summary: the answer first, then how it was obtained, then the technical reasons."""
+        name = self.file or "<signal>"
+        rpm = 60.0 * self.shaft_speed_hz
+        src = f", {self.shaft_speed_source}" if self.shaft_speed_source else ""
+        lines = [
+            f"{name}: {self.headline()}",
+            f"  speed: {rpm:.0f} rpm ({self.shaft_speed_hz:.3f} Hz){src}",
+            f"  record: {self.n_samples} samples at {self.fs_hz:g} Hz ({self.n_samples / self.fs_hz:.2f} s), "
+            f"bearing {self.bearing.get('name', '?')}",
+        ]
+        if self.fault_type != "none":
             ff = "" if self.fault_frequency_hz is None else f" at {self.fault_frequency_hz:.3f} Hz"
             ex = (
                 ""
                 if self.expected_frequency_hz is None
-                else f" (expected {self.expected_frequency_hz:.3f} Hz)"
+                else f" (expected {self.expected_frequency_hz:.3f} Hz from the speed and the bearing)"
             )
             lines.append(f"  fault: {self.fault_type.replace('_', ' ')}{ff}{ex}")
         if self.band_hz is not None:
-            lines.append(f"  band: {self.band_hz[0]:.0f}–{self.band_hz[1]:.0f} Hz")
+            lo, hi = (float(b) for b in self.band_hz)
+            txt = f"{lo / 1e3:.3g}–{hi / 1e3:.3g} kHz" if hi >= 1e3 else f"{lo:.0f}–{hi:.0f} Hz"
+            lines.append(
+                f"  band: {txt} — the frequency range the analysis listened to: the one where the "
+                "fault's repeated impacts stand out most above the rest of the machine's vibration; "
+                "the record was filtered to it before the fault frequency and the entry/exit events "
+                "were measured"
+            )
         if self.fault_type == "outer_race" and self.t_ab_s is not None:
             lo, hi = self.t_ab_ci_s
             caveat = "" if self.resolvable else " — the fit's value, not a measurement (see below)"
             lines.append(
-                f"  passages: {self.n_passages}; T_AB {self.t_ab_s * 1e6:.1f} µs "
+                f"  passages: {self.n_passages}; entry-to-exit time T_AB {self.t_ab_s * 1e6:.1f} µs "
                 f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs){caveat}"
             )
         if self.verdict:
-            lines.append(f"  {self.verdict}")
+            lines.append(f"  why: {self.verdict}" if self.width_mm is None else f"  {self.verdict}")
         lines += [f"  warning: {w}" for w in self.warnings]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)

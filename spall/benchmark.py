@@ -877,6 +877,9 @@ def run_real_benchmark(
             "load": r.load,
             "fs_hz": r.fs_hz,
             "shaft_speed_hz": r.shaft_speed_hz,
+            "shaft_speed_source": r.speed_source,
+            "fs_source": r.fs_source,
+            "extent_deg": r.extent_deg,
             "fault_type_true": r.fault_type,
             "width_mm_nominal": None if r.width_m is None else r.width_m * 1e3,
             "sha256_ok": sha256_of(path) == r.sha256,
@@ -932,7 +935,7 @@ def run_real_benchmark(
             }
         )
     by_set = {}
-    for name in ("cwru", "mfpt"):
+    for name in dict.fromkeys(e["dataset"] for e in files):
         sel = [e for e in files if e["dataset"] == name]
         faulty = [e for e in sel if e["fault_type_true"] != "none"]
         healthy = [e for e in sel if e["fault_type_true"] == "none"]

@@ -1,4 +1,4 @@
-"""Built-in manifest of the real recordings in ``../shared/data`` (CWRU and MFPT).
+"""Built-in manifest of the real recordings in ``../shared/data`` (CWRU, MFPT and HIT-SM MFS).
 
 The values are transcribed from the ``SOURCE.md`` of each folder (provenance, rig, tables
 "Files and expected BPFO" and "Rig, bearing, conditions"); nothing is read from the files here.
@@ -9,6 +9,16 @@ The values are transcribed from the ``SOURCE.md`` of each folder (provenance, ri
   0.1–0.3 % above 3.5848 × that speed); npz files hold the channels under keys ``DE``/``FE``/``BA``.
 * MFPT (Bechhoefer, MFPT Society): NICE bearing, outer-race fault of undocumented size at 7 radial
   loads, 25 Hz shaft, 48,828 Hz; one inner-race file as a non-outer-race control.
+* HIT-SM (Harbin Institute of Technology, SpectraQuest MFS rig): SKF-size 6205, outer-race faults of
+  documented angular extent 2°, 5° and 8° (L = D·sin(Δφ/2) = 0.820 / 2.049 / 3.277 mm with
+  D = 46.98 mm) at 600, 900 and 1200 rpm (the speed is the number in the file name; no tachometer),
+  three healthy baselines and one inner-race control. **fs = 51,200 Hz is stated by SOURCE.md only:
+  the .mat files do not carry it**, so this manifest is where it comes from.
+
+This manifest is the one source of truth for a known file's rate and speed: ``spall benchmark --real``
+uses it, and ``spall diagnose`` uses it too when the file it is given *is* one of these recordings
+(:func:`identify`: same name and same sha256), so both commands diagnose a file at the same speed —
+the RPM value stored in the original file (CWRU ``X###RPM``), not the nominal speed in its name.
 
 The folder is ``$SPALL_DATA_DIR`` if set, else ``../shared/data`` beside the project root.
 """
@@ -16,13 +26,17 @@ The folder is ``$SPALL_DATA_DIR`` if set, else ``../shared/data`` beside the pro
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from spall.errors import InputFileError
 
-__all__ = ["RECORDINGS", "RealRecording", "data_dir", "find_recordings"]
+__all__ = ["DATASET_TITLES", "RECORDINGS", "RealRecording", "data_dir", "find_recordings", "identify"]
+
+#: Display names of the data sets, in report order.
+DATASET_TITLES = {"cwru": "CWRU", "mfpt": "MFPT", "hit_sm": "HIT-SM MFS"}
 
 _IN = 25.4e-3  # m per inch
 
@@ -37,7 +51,7 @@ class RealRecording:
         Short id (``cwru-234`` = CWRU file 234.mat).
     path : str
         Relative to the data folder.
-    dataset : {"cwru", "mfpt"}
+    dataset : {"cwru", "mfpt", "hit_sm"}
     bearing : str
         Catalogue name in :data:`simulator.bearing.CATALOG`.
     shaft_speed_hz : float
@@ -57,6 +71,12 @@ class RealRecording:
         As listed in SOURCE.md.
     benchmark : bool
         False for the demeaned, cut ``.mat`` mirror copies (kept for the loader tests only).
+    speed_source : str
+        Where ``shaft_speed_hz`` comes from, in words (said in every summary that uses it).
+    fs_source : str
+        Where ``fs_hz`` comes from, in words.
+    extent_deg : float or None
+        Documented angular extent of the defect Δφ (HIT-SM), degrees; None = not documented.
     """
 
     name: str
@@ -73,6 +93,9 @@ class RealRecording:
     expected_bpfo_hz: float | None
     sha256: str
     benchmark: bool = True
+    speed_source: str = ""
+    fs_source: str = ""
+    extent_deg: float | None = None
 
     @property
     def rpm(self) -> float:
@@ -98,6 +121,9 @@ def _cwru(number, file, *, fault_in, hp, fs, n, rpm, bpfo, sha, benchmark=True, 
         expected_bpfo_hz=None if fault_in is None else bpfo,
         sha256=sha,
         benchmark=benchmark,
+        speed_source=f"X{number}RPM = {rpm:g} rpm stored in the original CWRU file {number}.mat "
+        "(spall's real-data manifest, from SOURCE.md)",
+        fs_source=f"{fs / 1e3:g} kHz CWRU acquisition (SOURCE.md)",
     )
 
 
@@ -116,6 +142,36 @@ def _mfpt(k, *, lbs, sha, inner=False):
         column=None,
         expected_bpfo_hz=None if inner else 81.12,
         sha256=sha,
+        speed_source="shaft rate 25 Hz stored in the MFPT file (SOURCE.md)",
+        fs_source="sample rate stored in the MFPT file (SOURCE.md)",
+    )
+
+
+#: HIT-SM outer-raceway diameter D = Dp + Db of the 6205 (SOURCE.md: 39.04 + 7.94 mm).
+_HIT_D_M = 46.98e-3
+
+
+def _hit(code: str, rpm: int, *, sha: str) -> RealRecording:
+    kind, extent = ("none", None) if code == "Normal" else (
+        {"OR": "outer_race", "IR": "inner_race"}[code[:2]], float(code[2:]))
+    width = None if kind != "outer_race" else _HIT_D_M * math.sin(math.radians(extent) / 2.0)
+    return RealRecording(
+        name=f"hit-{code.lower()}-{rpm}",
+        path=f"hit_sm_mfs/{code}_{rpm}.mat",
+        dataset="hit_sm",
+        bearing="6205",
+        shaft_speed_hz=rpm / 60.0,
+        fs_hz=51200.0,
+        n_samples=262144,
+        fault_type=kind,
+        width_m=width,
+        load="5 kg overhung",
+        column=None,
+        expected_bpfo_hz=None if kind != "outer_race" else round(3.5848 * rpm / 60.0, 2),
+        sha256=sha,
+        speed_source=f"{rpm} rpm from the file name {code}_{rpm}.mat (HIT-SM SOURCE.md; no tachometer)",
+        fs_source="51,200 Hz from HIT-SM SOURCE.md (the .mat file does not state its rate)",
+        extent_deg=extent,
     )
 
 
@@ -287,6 +343,19 @@ RECORDINGS: tuple[RealRecording, ...] = (
     _mfpt(6, lbs=250, sha="ea167417e39b7481a9ea422fdc5f5b67b96d8521f27cf703e46c4f8cbb8cd995"),
     _mfpt(7, lbs=300, sha="38ef59f7fea41d4839d89dd9aa7ad3cab783f2e5f10960e34c81c83d3328105e"),
     _mfpt(1, lbs=0, inner=True, sha="943e1f0ecef2496ee5233063765d40b8a3aab480044b36a9feaa3483e5331db9"),
+    _hit("Normal", 600, sha="6e8de88c4563f22b028dc0fb1b1f0880f77a6e580c437614284c099092f81a17"),
+    _hit("Normal", 900, sha="91618b247e8bc65b1d515e9662e8c18219b3d4073426a64c1bb04487a9608ba1"),
+    _hit("Normal", 1200, sha="e0393c44e971231baeac5fe2fb5dedf42a03a5c4ec9f5bc4448d1376e80e0764"),
+    _hit("OR2", 600, sha="61783f3ba7b2153bd80e586d4cc7fbb2bf5eb7f261007794faa8f542e6666489"),
+    _hit("OR2", 900, sha="4b0f8e74dd0f56b01ec055a0e70b486ee619baa7d1da75ff8b36eee1f3f7bb5b"),
+    _hit("OR2", 1200, sha="5663525bdd773e2281167e534ec3f1b024064c9a575ca7446a1d46b2cc7a3bca"),
+    _hit("OR5", 600, sha="59f71b3919c3104753099155606162f14a7b194ad12ac650586377c9eb607ff8"),
+    _hit("OR5", 900, sha="5fbfadce16c23cea3fb5c3a269136cc42a6744ab92cc0556c315584ec176b35b"),
+    _hit("OR5", 1200, sha="83d3918b67020ad91b5173fde5b0d39d0225763371fe331ee8a78aee43e361a1"),
+    _hit("OR8", 600, sha="d96d60f65fa1136ac5f56a4c4bfa531f99b12fcb3381a175ea6310928e8fb89d"),
+    _hit("OR8", 900, sha="391c990aadb196b79df15cc4b6fcbcb3fa206ef2551f1777e096901bd8b8ddf4"),
+    _hit("OR8", 1200, sha="008ee453e6731a87283e58d9aefa36f97b237a0b12e49adefb138b0bafe896d6"),
+    _hit("IR8", 1200, sha="faca72b7efe952a340a5be15ce04efe39a24b9f5c5e329d0e8cf35c59e6e2d91"),
 )
 
 
@@ -321,8 +390,23 @@ def find_recordings(folder=None, *, benchmark_only: bool = True) -> list[tuple[R
     found = [(r, root / r.path) for r in RECORDINGS if (not benchmark_only or r.benchmark)]
     found = [(r, p) for r, p in found if p.is_file()]
     if not found:
-        raise InputFileError("none of the CWRU/MFPT recordings of the built-in manifest are here", path=root)
+        raise InputFileError("none of the CWRU/MFPT/HIT-SM recordings of the built-in manifest are here",
+                             path=root)
     return found
+
+
+def identify(path) -> RealRecording | None:
+    """The manifest's recording that ``path`` *is* (same file name and same sha256), else None.
+
+    Both must match: a renamed copy or another file under a known name is not assumed to be the
+    documented recording, and keeps the speed and rate its own loader finds.
+    """
+    path = Path(path)
+    named = [r for r in RECORDINGS if r.path and Path(r.path).name == path.name]
+    if not named or not path.is_file():
+        return None
+    digest = sha256_of(path)
+    return next((r for r in named if r.sha256 == digest), None)
 
 
 def sha256_of(path) -> str:

@@ -220,8 +220,8 @@ def test_real_manifest_matches_the_source_tables(real_data_dir):
             rel = r.path.split("/", 1)[1]
             assert listed[r.sha256] == rel, r.name
     found = find_recordings(real_data_dir)
-    assert len(found) == 20 and all(p.is_file() for _, p in found)  # 12 CWRU npz + 8 MFPT
-    assert len(find_recordings(real_data_dir, benchmark_only=False)) == 22
+    assert len(found) == 33 and all(p.is_file() for _, p in found)  # 12 CWRU npz + 8 MFPT + 13 HIT-SM
+    assert len(find_recordings(real_data_dir, benchmark_only=False)) == 35
     mfpt_or = [r for r in RECORDINGS if r.dataset == "mfpt" and r.fault_type == "outer_race"]
     assert [r.load for r in mfpt_or] == [
         "25 lbs",

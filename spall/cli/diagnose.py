@@ -57,38 +57,56 @@ def _outputs(out_dir: Path, stem: str) -> dict[str, Path]:
 
 
 def _one(path, args, pipeline):
+    import dataclasses
+
     from diagnostics.io import load_recording
+    from spall.realdata import identify
 
     shaft = (
         args.shaft_hz
         if args.shaft_hz is not None
         else (None if args.rpm is None else args.rpm / 60.0)
     )
+    speed_source = None if shaft is None else ("given (--shaft-hz)" if args.rpm is None else "given (--rpm)")
     column = args.column
     if column is not None and column.isdigit():
         column = int(column)
+    fs, bearing = args.fs, args.bearing
+    # a documented recording (same name and sha256 as in spall's real-data manifest) is diagnosed at
+    # the manifest's rate and speed — the values `spall benchmark --real` uses, e.g. CWRU's stored
+    # X###RPM rather than the nominal speed in the file name
+    known = identify(path)
+    if known is not None:
+        if shaft is None:
+            shaft, speed_source = known.shaft_speed_hz, known.speed_source
+        fs = known.fs_hz if fs is None else fs
+        bearing = known.bearing if bearing is None else bearing
+        column = known.column if column is None else column
     rec = load_recording(
         path,
-        fs_hz=args.fs,
+        fs_hz=fs,
         shaft_speed_hz=shaft,
         column=column,
         channel=args.channel,
-        bearing=args.bearing,
+        bearing=bearing,
     )
+    if speed_source is None and rec.speed_source is not None:
+        speed_source = f"from {rec.speed_source}"
     for line in rec.info:
         logger.info("%s: %s", path, line)
     if rec.shaft_speed_hz is None:
         raise SpallError(f"{path}: no shaft speed in the file; give --rpm or --shaft-hz")
     if rec.bearing is None:
         raise SpallError(f"{path}: no bearing geometry; give --bearing 6307|6205|mfpt|PATH.json")
-    return pipeline.run(
+    diag = pipeline.run(
         rec.signal,
         rec.fs_hz,
         shaft_speed_hz=rec.shaft_speed_hz,
         bearing=rec.bearing,
         file=str(path),
         scale_known=bool(rec.scale_known or rec.full_scale is not None),
-    ), rec
+    )
+    return dataclasses.replace(diag, shaft_speed_source=speed_source), rec
 
 
 def _write(diag, rec, out_dir: Path, *, force: bool):
