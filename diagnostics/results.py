@@ -109,11 +109,11 @@ class Diagnosis:
         if self.width_mm is not None:
             ci = ""
             if self.width_ci_mm is not None:
-                ci = f" (95 % interval {self.width_ci_mm[0]:.2f}–{self.width_ci_mm[1]:.2f} mm)"
-            return f"outer-race spall, width L = {self.width_mm:.2f} mm{ci}"
+                ci = f" (95 % interval {self.width_ci_mm[0]:.3g}–{self.width_ci_mm[1]:.3g} mm)"
+            return f"outer-race spall, width L = {self.width_mm:.3g} mm{ci}"
         if self.width_upper_bound_mm is not None:
             return (f"outer-race spall smaller than the record can resolve: L < "
-                    f"{self.width_upper_bound_mm:.2f} mm")
+                    f"{self.width_upper_bound_mm:.3g} mm")
         return "outer-race fault found — no width (see why below)"
 
     def summary(self) -> str:

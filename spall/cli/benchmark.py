@@ -14,7 +14,7 @@ examples:
   spall benchmark datasets/smoke
   spall benchmark datasets/benchmark --out reports/benchmark --workers 2
   spall benchmark --real --out reports/real
-  SPALL_DATA_DIR=/data/shared spall benchmark --real
+  SPALL_DATA_DIR=../shared/data spall benchmark --real --force
 
 Outputs (DIR/benchmark by default): results.csv (per record), summary_cells.csv (per grid cell),
 summary.json, summary.md, error_vs_width.png, error_vs_snr.png. With --real: real_results.json and

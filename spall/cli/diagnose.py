@@ -13,10 +13,18 @@ from spall.errors import OutputError, SpallError
 logger = logging.getLogger(__name__)
 
 EXAMPLES = """\
-examples:
-  spall diagnose rig.csv --bearing 6307 --rpm 1500
-  spall diagnose data/*.npz --bearing 6205 --rpm 1797 --json
-  spall diagnose rig.wav --shaft-hz 25 --bearing my_bearing.json --out results/ --force
+examples (the files are those the examples of `spall simulate --help` write):
+  spall diagnose rig_2mm.csv                     # rate, speed and bearing from the JSON sidecar
+  spall diagnose rig_2mm.csv --bearing 6307 --rpm 1500
+  spall diagnose noisy.npz raw.npz --json        # one JSON object per file per line
+  spall diagnose inband.wav --shaft-hz 25 --bearing my_bearing.json --out results/ --force
+  spall diagnose 1797_OR@6_21_DE12.npz           # CWRU: rate, speed and bearing known for this file
+
+A file's own rate and speed are used when none is given. A recording of spall's real-data manifest
+(CWRU, MFPT, HIT-SM; same name and sha256) is diagnosed at the manifest's rate and speed — for CWRU
+the RPM value stored in the original file — the same values `spall benchmark --real` uses; the
+summary says which speed was used and where it came from. A geometry JSON looks like
+{"n_balls": 8, "ball_diameter_mm": 22.225, "pitch_diameter_mm": 49.285} (mm or SI keys).
 
 exit codes: 0 the analysis ran (fault or not), 1 a bad file or impossible input, 2 usage error
 """

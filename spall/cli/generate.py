@@ -12,8 +12,10 @@ examples:
   spall generate datasets/smoke.toml --out datasets/smoke
   spall generate datasets/benchmark.toml --out datasets/benchmark --workers 2
   spall generate datasets/table3.toml --out datasets/table3 --format csv
-  spall generate datasets/benchmark.toml --out /shared/bench --dask tcp://scheduler:8786
   spall generate datasets/smoke.toml --out datasets/smoke --verify
+
+On a Dask cluster, add --dask tcp://HOST:8786 (the address of a running dask.distributed scheduler
+whose workers see the --out folder).
 
 recipe (TOML):
   [dataset]     name, description, master_seed (required), seeds_per_cell, format

@@ -7,10 +7,13 @@ import shlex
 
 EXAMPLES = """\
 examples:
-  spall report --quick                         # a few minutes at most: reports/latest/
-  spall report                                 # the full report (benchmark.toml accuracy grid)
-  spall report --out reports/reference         # regenerate the committed reference report
-  spall report --recipe datasets/table3.toml --data-dir /tmp/datasets --out /tmp/report
+  spall report --quick                         # a few minutes: reports/latest/
+  spall report --quick --no-real --out reports/no-real
+  spall report --recipe datasets/table3.toml --accuracy-recipe datasets/smoke.toml --out reports/small
+
+The full report (accuracy over datasets/benchmark.toml, ~1,000 records; most of an hour on two
+cores) is `spall report`; `spall report --out reports/reference` regenerates the committed
+reference report.
 
 Writes OUT/report.md, OUT/report.html (self-contained: opens offline, figures embedded),
 OUT/*.png and OUT/results.json (every number the tables show, and the provenance). The folder is
@@ -45,7 +48,8 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
                    help="real recordings (default $SPALL_DATA_DIR or ../shared/data)")
     p.add_argument("--no-real", action="store_true", help="leave out the real-data section (says so)")
     p.add_argument("--workers", type=int, default=None, metavar="N", help="processes (default: all CPUs)")
-    p.add_argument("--dpi", type=int, default=80, metavar="N", help="figure resolution (default %(default)s)")
+    p.add_argument("--dpi", type=int, default=120, metavar="N",
+                   help="figure resolution, ≥ 110 for legible legends (default %(default)s)")
     p.add_argument("--force", action="store_true", help="replace a non-empty --out that holds no report")
     return p
 

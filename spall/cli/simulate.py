@@ -35,8 +35,9 @@ examples:
       0 dB white noise and 1 % cage slip, reproducible from seed 7
   spall simulate --width-mm 2 --resonance-hz 3500 --out inband.wav --plot
       resonance inside the band (ringing bursts), float32 WAV and a PNG figure
-  spall simulate --width-mm 0.5 --fs 983040 --samples 30000 --oversample 1 --out raw.npz
-      the raw model output at 983 kHz (no anti-alias filter)
+  spall simulate --width-mm 0.5 --fs 983040 --samples 200000 --oversample 1 --out raw.npz
+      the raw model output at 983 kHz (no anti-alias filter); 0.2 s = 15 fault periods at
+      1500 rpm, so that `spall diagnose raw.npz` can tell the fault (it needs at least 3)
 
 output: FILE (.csv with header time_s,acceleration_m_s2 | .wav float32 | .npz) and FILE's stem
 .json; with --plot also the stem .png. Existing files are kept unless --force.

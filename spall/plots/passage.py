@@ -1,0 +1,71 @@
+"""The averaged passage of a real recording: its level over one ball passage, the located entry (A)
+and exit (B), and the documented extent of the defect beside them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from spall.plots import palette
+
+__all__ = ["plot_averaged_passage"]
+
+
+def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s=None, title: str = "",
+                          level_label: str = "averaged level (a.u.)", legend: bool = True):
+    """Draw an averaged passage on ``ax``, with A, B and the documented entry-to-exit time.
+
+    A real spall shows as a weak entry event followed by a strong exit impact; averaging the
+    squared envelope over the hundreds of passages of a record brings both out of the noise. The
+    measured T_AB = B − A is drawn beside the time Δφ/ωc that the documented angular extent Δφ implies
+    (Cui et al. 2016, Eq. 13), started at A, so that the reader sees at once whether they agree.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    t_s, level : (n,) arrays
+        Time (s, any origin) and the averaged level at those times.
+    t_entry_s, t_exit_s : float or None
+        Located A and B, on the same time axis as ``t_s`` (None: not located, not drawn).
+    t_documented_s : float, optional
+        Entry-to-exit time implied by the documented defect size, s (drawn from A, or from the
+        start of the axis when A is not located).
+    title : str
+    level_label : str
+        Y-axis label (the level's units).
+    legend : bool
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(level, dtype=float)
+    if t.shape != y.shape or t.ndim != 1 or t.size < 2:
+        raise ValueError(f"t_s and level must be 1-D arrays of the same length >= 2 (got {t.shape}, {y.shape})")
+    ms = 1e3
+    ax.plot(t * ms, y, lw=0.9, color=palette.SIGNAL, label="averaged passage")
+    located = [v for v in (t_entry_s, t_exit_s) if v is not None and math.isfinite(v)]
+    if t_entry_s is not None and math.isfinite(t_entry_s):
+        ax.axvline(t_entry_s * ms, color=palette.A, lw=1.6, label=f"A (entry) {t_entry_s * ms:.3f} ms")
+    if t_exit_s is not None and math.isfinite(t_exit_s):
+        ax.axvline(t_exit_s * ms, color=palette.B, lw=1.6, label=f"B (exit) {t_exit_s * ms:.3f} ms")
+    if len(located) == 2:
+        top = float(np.nanmax(y))
+        ax.annotate("", xy=(t_exit_s * ms, top), xytext=(t_entry_s * ms, top),
+                    arrowprops={"arrowstyle": "<->", "color": "k", "lw": 0.9})
+        ax.text(0.5 * (t_entry_s + t_exit_s) * ms, top, f"measured T_AB {(t_exit_s - t_entry_s) * ms:.3f} ms",
+                ha="center", va="bottom", fontsize=palette.LEGEND_FONTSIZE)
+    if t_documented_s is not None and math.isfinite(t_documented_s) and t_documented_s > 0:
+        start = t_entry_s if t_entry_s is not None and math.isfinite(t_entry_s) else float(t[0])
+        ax.axvspan(start * ms, (start + t_documented_s) * ms, color=palette.NOMINAL, alpha=0.18, lw=0,
+                   label=f"documented extent Δφ/ωc = {t_documented_s * ms:.3f} ms")
+    ax.set_xlim(t[0] * ms, t[-1] * ms)
+    ax.set_xlabel("time in the passage (ms)")
+    ax.set_ylabel(level_label)
+    if title:
+        ax.set_title(title, fontsize=palette.TITLE_FONTSIZE, loc="left")
+    if legend:
+        ax.legend(fontsize=palette.LEGEND_FONTSIZE, loc="upper left")
+    return ax
