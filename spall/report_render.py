@@ -15,7 +15,9 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Figure", "Heading", "Notice", "Para", "Table", "render_html", "render_markdown"]
+__all__ = [
+    "Figure", "Heading", "Notice", "Para", "Table", "numeric_columns", "render_html", "render_markdown",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,6 +57,20 @@ class Figure:
 
 
 _BOLD = re.compile(r"\*\*(.+?)\*\*")
+#: a number, a signed number, a number range or a number with a bracketed interval ("0.53 (0.41–0.66)")
+_NUMERIC = re.compile(r"^[<>≈]?\s*[+\-−]?\d[\d,]*(\.\d+)?(e[+\-]?\d+)?"
+                      r"(\s*[–-]\s*[+\-−]?\d[\d,]*(\.\d+)?)?(\s*\([^)]*\))?$")
+
+
+def numeric_columns(table: Table) -> tuple[bool, ...]:
+    """Per column: True when every cell is a number (or ``—``), so it is right-aligned; text is left."""
+    n = len(table.headers)
+    flags = []
+    for j in range(n):
+        cells = [row[j].strip() for row in table.rows if j < len(row)]
+        filled = [c for c in cells if c not in ("", "—", "-")]
+        flags.append(bool(filled) and all(_NUMERIC.match(c) for c in filled))
+    return tuple(flags)
 _CODE = re.compile(r"`([^`]+)`")
 
 
@@ -83,7 +99,7 @@ def render_markdown(title: str, blocks) -> str:
             if b.caption:
                 lines += [b.caption, ""]
             lines.append("| " + " | ".join(_md_cell(h) for h in b.headers) + " |")
-            lines.append("|" + "|".join("---" for _ in b.headers) + "|")
+            lines.append("|" + "|".join("---:" if num else ":---" for num in numeric_columns(b)) + "|")
             lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in b.rows]
             lines.append("")
         elif isinstance(b, Figure):
@@ -100,8 +116,8 @@ h1{font-size:1.6em;border-bottom:2px solid #444;padding-bottom:.2em}
 h2{font-size:1.3em;margin-top:2em;border-bottom:1px solid #bbb}
 h3{font-size:1.1em}
 table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.86em}
-th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}
-th{background:#f0f0f0} td:first-child,th:first-child{text-align:left}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:left;vertical-align:top}
+th{background:#f0f0f0} .num{text-align:right;font-variant-numeric:tabular-nums}
 caption{caption-side:top;text-align:left;font-weight:600;padding-bottom:.3em}
 figure{margin:1em 0} figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.88em;color:#444}
@@ -141,11 +157,16 @@ def render_html(title: str, blocks, *, folder) -> str:
             parts.append(f"<table{tid}>")
             if b.caption:
                 parts.append(f"<caption>{_inline_html(b.caption)}</caption>")
-            parts.append("<thead><tr>" + "".join(f"<th>{_inline_html(h)}</th>" for h in b.headers)
+            num = numeric_columns(b)
+            cls = [' class="num"' if f else "" for f in num]
+            parts.append("<thead><tr>" + "".join(f"<th{cls[j]}>{_inline_html(h)}</th>"
+                                                 for j, h in enumerate(b.headers))
                          + "</tr></thead><tbody>")
             for i, row in enumerate(b.rows):
                 rid = f' data-row="{html.escape(b.row_ids[i])}"' if i < len(b.row_ids) else ""
-                parts.append(f"<tr{rid}>" + "".join(f"<td>{_inline_html(c)}</td>" for c in row) + "</tr>")
+                cells = "".join(f"<td{cls[j] if j < len(cls) else ''}>{_inline_html(c)}</td>"
+                                for j, c in enumerate(row))
+                parts.append(f"<tr{rid}>{cells}</tr>")
             parts.append("</tbody></table>")
         elif isinstance(b, Figure):
             data = base64.b64encode((folder / b.file).read_bytes()).decode("ascii")

@@ -24,8 +24,10 @@ from spall.report import (
     REPORT_KIND,
     build_report,
     fmt_paper,
+    fmt_paper_us,
     fmt_pct,
     fmt_s,
+    fmt_us,
     source_files,
     source_tree_hash,
 )
@@ -144,6 +146,7 @@ def test_render_markdown_and_self_contained_html(tmp_path):
     md = render_markdown("Title", blocks)
     assert md.startswith("# Title\n")
     assert "| a | b\\|c |" in md and "| 1 | x\\|y |" in md
+    assert "|---:|:---|" in md  # numbers right-aligned, text left-aligned
     assert "![the figure](f.png)" in md and "> **Not available.** nothing here" in md
     page = render_html("Title", blocks, folder=tmp_path)
     assert "<strong>bold</strong>" in page and "<code>code</code>" in page and "&amp; more" in page
@@ -157,9 +160,14 @@ def test_render_markdown_and_self_contained_html(tmp_path):
 
 
 def test_formatting():
-    assert fmt_s(0.000944208) == "0.000944208"
-    assert fmt_s(9.440861e-05) == "0.00009440861"
+    # times with SI prefixes, never 0.00009440861 s (issue 13)
+    assert fmt_s(0.000944208) == "944.2 µs" and fmt_s(9.440861e-05) == "94.41 µs"
+    assert fmt_s(0.0013254) == "1.325 ms" and fmt_s(2.5) == "2.500 s"
     assert fmt_s(None) == "—" and fmt_s(math.nan) == "—"
+    assert fmt_us(9.440861e-05) == "94.41" and fmt_us(9.440861e-05, digits=1) == "94.4"
+    # the paper's printed seconds shifted to µs digit for digit (no rounding, no invented digits)
+    assert fmt_paper_us(0.0000944) == "94.4" and fmt_paper_us(0.00235622) == "2356.22"
+    assert fmt_paper_us(0.002360) == "2360" and fmt_paper_us(None) == "—"
     assert fmt_paper(0.0000944) == "0.0000944" and fmt_paper(1085.0) == "1085" and fmt_paper(None) == "—"
     assert fmt_pct(-0.0254) == "-0.025" and fmt_pct(0.1) == "+0.100"
 

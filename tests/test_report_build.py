@@ -19,10 +19,12 @@ from test_report import _parse
 
 from spall import __version__
 from spall.cli import main
-from spall.report import REPORT_KIND, fmt_paper, fmt_pct, fmt_s, source_tree_hash
+from spall.report import REPORT_KIND, fmt_paper, fmt_paper_us, fmt_pct, fmt_us, source_tree_hash
 from spall.report_paper import PAPER_TABLE2, PAPER_TABLE3
 
 pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TABLE3_RECIPE = """\
 [dataset]
@@ -127,14 +129,14 @@ def test_table2_rows_hold_the_papers_values_and_ours(built):
             cells = rows[f"{table_id}-{r['width_mm']:g}"]
             assert cells[0] == f"{r['width_mm']:g}"
             # the paper's printed values ...
-            assert [cells[i] for i in (1, 4, 6, 8, 10)] == [
-                fmt_paper(p[k]) for k in ("theory_s", "ab_s", "ab_error_pct", "bc_s", "bc_error_pct")]
+            assert [cells[i] for i in (1, 4, 8)] == [fmt_paper_us(p[k]) for k in ("theory_s", "ab_s", "bc_s")]
+            assert [cells[i] for i in (6, 10)] == [fmt_paper(p[k]) for k in ("ab_error_pct", "bc_error_pct")]
             # ... beside ours, exactly as results.json holds them
-            assert cells[2] == fmt_s(r["theory_small_angle_s"]) and cells[3] == fmt_s(r["theory_exact_s"])
-            assert cells[5] == fmt_s(r["ab_s"]) and cells[7] == fmt_pct(r["ab_error_pct"])
-            assert cells[9] == fmt_s(r["bc_s"]) and cells[11] == fmt_pct(r["bc_error_pct"], digits=1)
+            assert cells[2] == fmt_us(r["theory_small_angle_s"]) and cells[3] == fmt_us(r["theory_exact_s"])
+            assert cells[5] == fmt_us(r["ab_s"]) and cells[7] == fmt_pct(r["ab_error_pct"])
+            assert cells[9] == fmt_us(r["bc_s"]) and cells[11] == fmt_pct(r["bc_error_pct"], digits=1)
             assert abs(r["ab_error_pct"]) < 0.3
-    assert rows["table2-paper-rpm-0.2"][1] == "0.0000944" and rows["table2-paper-rpm-0.2"][10] == "1085"
+    assert rows["table2-paper-rpm-0.2"][1] == "94.4" and rows["table2-paper-rpm-0.2"][10] == "1085"
     assert t2["paper_implied_rpm"] == pytest.approx(1495.97, abs=0.005)
 
 
@@ -142,9 +144,9 @@ def test_table3_rows_hold_the_papers_values_and_ours(built):
     rows = built["parsed"].rows
     for p in PAPER_TABLE3:
         cells = rows[f"table3-paper-{p['width_mm']:g}"]
-        assert cells[:4] == [f"{p['width_mm']:g}", fmt_paper(p["simulation_s"]), fmt_paper(p["experiment_s"]),
-                             fmt_paper(p["error_pct"])]
-    assert rows["table3-paper-0.5"][1] == "0.00029452" and rows["table3-paper-5"][3] == "11"
+        assert cells[:4] == [f"{p['width_mm']:g}", fmt_paper_us(p["simulation_s"]),
+                             fmt_paper_us(p["experiment_s"]), fmt_paper(p["error_pct"])]
+    assert rows["table3-paper-0.5"][1] == "294.52" and rows["table3-paper-5"][3] == "11"
     t3 = built["res"]["table3"]
     assert t3["status"] == "complete", t3.get("reason")
     assert t3["resolution_s"] == pytest.approx(65.1e-6, abs=0.05e-6)
@@ -152,9 +154,9 @@ def test_table3_rows_hold_the_papers_values_and_ours(built):
     for r in t3["rows"]:
         cells = rows[f"table3-{r['id']}"]
         assert cells[0] == f"{r['width_mm']:g}" and cells[1] == r["condition"]
-        assert cells[2:5] == [fmt_paper(r["paper"]["simulation_s"]), fmt_paper(r["paper"]["experiment_s"]),
-                              fmt_paper(r["paper"]["error_pct"])]
-        assert cells[5] == fmt_s(r["truth_t_ab_s"]) and cells[6] == fmt_s(r["t_ab_s"])
+        assert cells[2:5] == [fmt_paper_us(r["paper"]["simulation_s"]),
+                              fmt_paper_us(r["paper"]["experiment_s"]), fmt_paper(r["paper"]["error_pct"])]
+        assert cells[5] == fmt_us(r["truth_t_ab_s"], digits=1) and cells[6] == fmt_us(r["t_ab_s"], digits=1)
         assert cells[8] == fmt_pct(r["t_ab_error_pct"], digits=2)
         assert r["fault_type"] == "outer_race"
         # the truth is the simulator's own kinematics at 1500 rpm
@@ -166,8 +168,8 @@ def test_table3_rows_hold_the_papers_values_and_ours(built):
 
 def test_markdown_has_the_same_tables(built):
     md = built["md"]
-    assert "| 0.2 | 0.0000944 |" in md
-    assert "| 5 | 0.00235622 | 0.00208333 | 11 |" in md
+    assert "| 0.2 | 94.4 |" in md
+    assert "| 5 | 2356.22 | 2083.33 | 11 |" in md
     for name in built["res"]["figures"]:
         assert f"]({name})" in md
 
@@ -227,3 +229,45 @@ def test_bad_recipe_is_a_user_error_before_any_work(tmp_path, capsys):
     assert err.startswith("spall report: error:") and "frobnicate" in err
     assert not (tmp_path / "rep").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+# -- what a reader gets (issue 13) ----------------------------------------------------------------
+def test_html_is_self_contained(built):
+    page = built["html"]
+    # no reference to anything outside the file: no URL, no linked stylesheet or script, no file src
+    assert not re.search(r"https?://", page)
+    assert not re.search(r"<(link|script|iframe|object|embed)\b", page, flags=re.I)
+    assert not re.search(r'\b(src|href|data)\s*=\s*"(?!data:|#)', page.replace('data-file="', 'file="'))
+    assert not re.search(r"url\((?!data:)", page)
+    srcs = re.findall(r'\bsrc="([^"]*)"', page)
+    assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert len(srcs) == len(built["res"]["figures"])
+
+
+def _absolute_paths(text: str) -> list[str]:
+    # an absolute POSIX path of a few components (not a ratio like "1/2", not a unit like "m/s²")
+    return re.findall(r"(?<![\w.$~)\]])/(?:[\w.@-]+/){1,}[\w.@-]+", text)
+
+
+def test_report_holds_no_absolute_paths(built):
+    out = built["out"]
+    tmp = out.parents[1]
+    html_text = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "data:", built["html"])
+    for name, text in (("report.md", built["md"]), ("report.html", html_text),
+                       ("results.json", (out / "results.json").read_text(encoding="utf-8"))):
+        for folder in (tmp, ROOT, data_dir(), Path.home()):
+            assert str(folder) not in text, f"{name} names {folder}"
+        found = [p for p in _absolute_paths(text) if not p.startswith(("/s", "/min", "/L"))]
+        assert not found, f"{name}: {found[:5]}"
+
+
+def test_report_reads_as_words(built):
+    md = built["md"]
+    assert "outer_race" not in md and "inner_race" not in md  # labels in words
+    assert "issue 3" not in md and "({'" not in md  # no raw dicts, no tracker references
+    page = re.sub(r"data:image/png;base64,[A-Za-z0-9+/=]+", "data:", built["html"])
+    assert not re.search(r"\*[A-Za-z]|[A-Za-z]\*", page), "literal asterisks in the HTML"
+    assert "section 2, where they belong" not in md
+    assert not re.search(r"0\.0000\d{4,}", md)  # times with SI prefixes, not 0.00009440849 s
+    summary = md.split("## 1.")[0]
+    assert "widths given for" in summary and "real outer-race recordings" in summary
