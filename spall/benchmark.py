@@ -898,6 +898,7 @@ def run_real_benchmark(
             "width_mm": width,
             "width_ci_mm": dd.get("width_ci_mm"),
             "min_resolvable_width_mm": dd.get("min_resolvable_width_mm"),
+            "width_upper_bound_mm": dd.get("width_upper_bound_mm"),
             "t_ab_s": dd.get("t_ab_s"),
             "n_passages": dd.get("n_passages"),
             "band_hz": dd.get("band_hz"),

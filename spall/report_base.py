@@ -9,6 +9,7 @@ name alone — never as an absolute path.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import math
 import os
@@ -169,12 +170,18 @@ class PathScrubber:
         return s
 
     def __call__(self, obj):
+        """A copy of ``obj`` (str, dict, list, tuple or a frozen dataclass such as a report block)."""
         if isinstance(obj, str):
             return self.text(obj)
         if isinstance(obj, dict):
             return {k: self(v) for k, v in obj.items()}
-        if isinstance(obj, list | tuple):
-            return type(obj)(self(v) for v in obj) if isinstance(obj, list) else tuple(self(v) for v in obj)
+        if isinstance(obj, list):
+            return [self(v) for v in obj]
+        if isinstance(obj, tuple):
+            return tuple(self(v) for v in obj)
+        if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            return dataclasses.replace(obj, **{f.name: self(getattr(obj, f.name))
+                                               for f in dataclasses.fields(obj) if f.init})
         return obj
 
 

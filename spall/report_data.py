@@ -85,7 +85,7 @@ def _accuracy_blocks(sec: Section, s: dict, *, recipe, ds, quick: bool) -> None:
         rows=tuple(body), table_id="accuracy-width-snr",
         caption="By width and SNR (all speeds, slips, resonances)",
     ))
-    res_rows = [(f"{c['resonance_hz']:g}", snr_label(c["snr_db"]), str(c["n"]), str(c["n_with_width"]),
+    res_rows = [(f"{c['resonance_hz'] / 1e3:g}", snr_label(c["snr_db"]), str(c["n"]), str(c["n_with_width"]),
                  fmt_num(c["median_abs_error_pct"], digits=2), fmt_num(c["p90_abs_error_pct"], digits=2),
                  fmt_pct(c["bias_pct"], digits=2), _pct_or_dash(c.get("coverage")),
                  _pct_or_dash(c.get("share_unresolvable")),
@@ -93,7 +93,7 @@ def _accuracy_blocks(sec: Section, s: dict, *, recipe, ds, quick: bool) -> None:
                 for c in s.get("by_resonance_snr", [])]
     if res_rows:
         sec.blocks.append(Table(
-            headers=("resonance (Hz)", "SNR", "records", "with width", "median |err| (%)", "p90 |err| (%)",
+            headers=("resonance (kHz)", "SNR", "records", "with width", "median |err| (%)", "p90 |err| (%)",
                      "bias (%)", "coverage (%)", "unresolvable (%)", "learned baseline median |err| (%)"),
             rows=tuple(res_rows), table_id="accuracy-resonance-snr",
             caption="By resonance and SNR: the paper's out-of-band 15 kHz resonator against an in-band "
@@ -172,9 +172,13 @@ def section_real(folder: Path, scratch: Path, *, real_data_dir, workers, dpi: in
     return sec
 
 
+def _has_width(e: dict) -> bool:
+    return e.get("width_mm") is not None and math.isfinite(e["width_mm"])
+
+
 def _width_cell(e: dict) -> str:
     """The measured width with its interval, or in words why there is none."""
-    if e.get("width_mm") is not None and math.isfinite(e["width_mm"]):
+    if _has_width(e):
         ci = e.get("width_ci_mm")
         return f"{e['width_mm']:.3g}" + (f" ({ci[0]:.3g}–{ci[1]:.3g})" if ci else "")
     if e.get("status") != "ok":
@@ -183,6 +187,9 @@ def _width_cell(e: dict) -> str:
         return "none: no fault found"
     if e.get("fault_type") != "outer_race":
         return f"none: {fault_label(e['fault_type'])} fault"
+    ub = e.get("width_upper_bound_mm")
+    if ub is not None and math.isfinite(ub):
+        return f"below resolution: L < {ub:.3g}"
     return "none: entry and exit not resolved"
 
 
@@ -296,7 +303,7 @@ def _hit_blocks(sec: Section, folder: Path, res: dict, *, real_data_dir, dpi: in
             fmt_num(e["width_mm_nominal"], digits=3) if e["width_mm_nominal"] else "—",
             "—" if doc_t is None else f"{doc_t * 1e3:.3f}",
             fault_label(e.get("fault_type")) if e.get("status") == "ok" else "error",
-            "—" if e.get("t_ab_s") is None or e.get("width_mm") is None else f"{e['t_ab_s'] * 1e3:.3f}",
+            f"{e['t_ab_s'] * 1e3:.3f}" if _has_width(e) and e.get("t_ab_s") is not None else "—",
             _width_cell(e),
             fmt_pct(e.get("width_error_pct"), digits=1),
         ))

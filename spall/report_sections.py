@@ -320,9 +320,10 @@ def section_table3(folder: Path, *, recipe, data_root: Path, workers, dpi: int, 
             )),
             _paper_table3_block(fs),
             Notice(text=(
-                "**The 0.5 mm misprint.** The paper's simulation value for 0.5 mm, 0.00029452 s, is 1.25× "
-                "its own column's law (L·3π/20000 s/mm gives 0.00023562 s) and contradicts its Table 2 "
-                "(0.000235 s at 0.5 mm). It is almost certainly a misprint; it is shown as printed and "
+                "**The 0.5 mm misprint.** The paper's simulation value for 0.5 mm, 294.52 µs (printed "
+                "0.00029452 s), is 1.25× "
+                "its own column's law (L·3π/20000 s/mm gives 235.62 µs) and contradicts its Table 2 "
+                "(235 µs at 0.5 mm). It is almost certainly a misprint; it is shown as printed and "
                 "compared with nothing."
             )),
             Notice(text=(

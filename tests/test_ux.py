@@ -169,3 +169,14 @@ def test_diagnose_and_benchmark_real_give_one_answer_for_a_cwru_file(tmp_path, c
     assert (e["fault_frequency_hz"] or 0) == pytest.approx(d["fault_frequency_hz"] or 0, rel=1e-9)
     assert e["width_mm"] == d["width_mm"] or (e["width_mm"] is None and d["width_mm"] is None) or (
         math.isnan(e["width_mm"]) and d["width_mm"] is None)
+
+
+def test_path_scrubber_reaches_into_report_blocks(tmp_path):
+    from spall.report_render import Para
+
+    scrub = PathScrubber([(tmp_path, "$TMPDIR")])
+    blocks = [Para(text=f"made by `spall report --out {tmp_path}/rep`"),
+              Table(headers=("item", "value"), rows=(("command", f"{tmp_path}/x"),))]
+    para, table = scrub(blocks)
+    assert para.text == "made by `spall report --out $TMPDIR/rep`"
+    assert table.rows == (("command", "$TMPDIR/x"),)

@@ -47,7 +47,7 @@ DOCUMENTED = "k"
 
 #: Ordered colours for series that are not A/B (SNR levels, widths, conditions): Okabe–Ito,
 #: skipping the A/B hues so a series never reads as an event.
-_SERIES = ("#0072B2", "#E69F00", "#CC79A7", "#56B4E9", "#F0E442", "0.35", "#000000")
+_SERIES = ("#0072B2", "#E69F00", "#CC79A7", "#56B4E9", "0.35", "#000000", "#F0E442")
 
 
 def series(i: int) -> str:

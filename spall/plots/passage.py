@@ -43,7 +43,8 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
     t = np.asarray(t_s, dtype=float)
     y = np.asarray(level, dtype=float)
     if t.shape != y.shape or t.ndim != 1 or t.size < 2:
-        raise ValueError(f"t_s and level must be 1-D arrays of the same length >= 2 (got {t.shape}, {y.shape})")
+        raise ValueError(f"t_s and level must be 1-D arrays of the same length >= 2 "
+                         f"(got {t.shape}, {y.shape})")
     ms = 1e3
     ax.plot(t * ms, y, lw=0.9, color=palette.SIGNAL, label="averaged passage")
     located = [v for v in (t_entry_s, t_exit_s) if v is not None and math.isfinite(v)]
