@@ -151,8 +151,10 @@ class Diagnosis:
                 f"  passages: {self.n_passages}; entry-to-exit time T_AB {self.t_ab_s * 1e6:.1f} µs "
                 f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs){caveat}"
             )
-        if self.verdict:
-            lines.append(f"  why: {self.verdict}" if self.width_mm is None else f"  {self.verdict}")
+        if self.verdict and self.width_mm is None:
+            lines.append(f"  why: {self.verdict}")
+        elif self.verdict and not self.verdict.startswith("width"):  # the headline already says the width
+            lines.append(f"  detail: {self.verdict}")
         lines += [f"  warning: {w}" for w in self.warnings]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)

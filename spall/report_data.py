@@ -271,8 +271,8 @@ def _real_blocks(sec: Section, res: dict) -> None:
 
 def _documented_t_ab_s(e: dict) -> float | None:
     """Δφ/ωc: the entry-to-exit time the documented angular extent implies (Cui et al. 2016, Eq. 13)."""
-    if e.get("extent_deg") is None:
-        return None
+    if e.get("extent_deg") is None or e.get("fault_type_true") != "outer_race":
+        return None  # an inner-race defect is not passed at the cage speed
     from simulator.bearing import get_bearing
 
     wc = get_bearing("6205").cage_speed_rad_s(e["shaft_speed_hz"])
@@ -319,6 +319,14 @@ def _hit_blocks(sec: Section, folder: Path, res: dict, *, real_data_dir, dpi: in
     false = sum(1 for e in healthy if e.get("fault_type") not in (None, "none"))
     inner = [e for e in files if e["fault_type_true"] == "inner_race"]
     inner_w = sum(1 for e in inner if e.get("width_mm") is not None and math.isfinite(e["width_mm"]))
+    reasons: dict[str, list[str]] = {}
+    for e in files:
+        if not _has_width(e) and e.get("fault_type") == "outer_race" and e.get("verdict"):
+            reasons.setdefault(e["verdict"].removeprefix("outer race, "), []).append(
+                e["file"].split("/")[-1].removesuffix(".mat"))
+    if reasons:
+        sec.blocks.append(Para(text="**Why no width (the diagnosis' technical reasons).** " + " ".join(
+            f"{', '.join(names)}: {why.rstrip('.')}." for why, names in reasons.items())))
     sec.blocks.append(Para(text=(
         f"**HIT-SM.** A width for {n_w} of {len(outer)} outer-race recordings; {false} of {len(healthy)} "
         f"healthy recordings flagged as faulty; the inner-race control got "
