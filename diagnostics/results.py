@@ -61,12 +61,12 @@ class Diagnosis:
     min_resolvable_width_mm: float | None
     passages: tuple[Passage, ...] = ()
     width_upper_bound_mm: float | None = None
+    #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
+    shaft_speed_source: str | None = None
     verdict: str = ""
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
-    #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
-    shaft_speed_source: str | None = None
     stages: dict = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict:
