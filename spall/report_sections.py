@@ -243,11 +243,11 @@ def _table3_row(m: dict, d: dict, *, fs_hz: float) -> dict:
         "resolvable": d.get("resolvable"),
         "t_ab_s": t_ab,
         "t_ab_ci_s": d.get("t_ab_ci_s"),
-        "t_ab_error_pct": None if t_ab is None else 100.0 * (t_ab - truth) / truth,
+        "t_ab_error_pct": None if t_ab is None or truth <= 0 else 100.0 * (t_ab - truth) / truth,
         "t_ab_error_samples": None if t_ab is None else (t_ab - truth) * fs_hz,
         "width_est_mm": width,
         "width_ci_mm": d.get("width_ci_mm"),
-        "width_error_pct": None if width is None else 100.0 * (width - width_mm) / width_mm,
+        "width_error_pct": None if width is None or width_mm <= 0 else 100.0 * (width - width_mm) / width_mm,
         "min_resolvable_width_mm": d.get("min_resolvable_width_mm"),
         "width_upper_bound_mm": d.get("width_upper_bound_mm"),
         "paper": paper,
@@ -370,8 +370,9 @@ def section_table3(folder: Path, *, recipe, data_root: Path, workers, dpi: int, 
             "sidecar; the truth is used only for scoring). Errors are against the record's own truth."
         )))
         sec.blocks.append(_ours_table3_block(rows))
-        with_width = [r for r in rows
-                      if r["width_est_mm"] is not None and r["t_ab_error_samples"] is not None]
+        # a healthy record (L = 0) in the recipe has no error to score; it is shown, not counted
+        with_width = [r for r in rows if r["width_est_mm"] is not None
+                      and r["t_ab_error_samples"] is not None and r["width_error_pct"] is not None]
         n_none = len(rows) - len(with_width)
         if with_width:
             worst = max(abs(r["t_ab_error_samples"]) for r in with_width)

@@ -146,5 +146,13 @@ def test_report_help_examples_run(tmp_path, monkeypatch, capsys):
     for cmd in cmds:
         code, text = _run(cmd + " --workers 2", work, monkeypatch, capsys)
         assert code == 0, f"`{cmd}` exited {code}:\n{text[-2000:]}"
-        assert "not_available" not in text, text
+        status = dict(line.split(None, 1) for line in text.splitlines() if line.startswith("  "))
+        expected = {"table2", "table3", "figures", "accuracy", "real"}
+        assert set(status) == expected, text
+        off = {"real"} if "--no-real" in cmd else set()
+        assert all(status[k] == "complete" for k in expected - off), text
+        assert all(status[k].startswith("not_available") for k in off), text
+        out = work / shlex.split(cmd)[shlex.split(cmd).index("--out") + 1] if "--out" in cmd else (
+            work / "reports" / "latest")
+        assert (out / "report.html").is_file() and (out / "results.json").is_file()
     shutil.rmtree(work / "reports", ignore_errors=True)
