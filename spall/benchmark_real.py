@@ -87,6 +87,9 @@ def run_real_benchmark(
             "load": r.load,
             "fs_hz": r.fs_hz,
             "shaft_speed_hz": r.shaft_speed_hz,
+            "shaft_speed_source": r.speed_source,
+            "fs_source": r.fs_source,
+            "extent_deg": r.extent_deg,
             "fault_type_true": r.fault_type,
             "width_mm_nominal": None if r.width_m is None else r.width_m * 1e3,
             "sha256_ok": sha256_file(path) == r.sha256,
@@ -105,6 +108,7 @@ def run_real_benchmark(
             "width_mm": width,
             "width_ci_mm": dd.get("width_ci_mm"),
             "min_resolvable_width_mm": dd.get("min_resolvable_width_mm"),
+            "width_upper_bound_mm": dd.get("width_upper_bound_mm"),
             "t_ab_s": dd.get("t_ab_s"),
             "n_passages": dd.get("n_passages"),
             "band_hz": dd.get("band_hz"),
@@ -142,7 +146,7 @@ def run_real_benchmark(
             }
         )
     by_set = {}
-    for name in ("cwru", "mfpt"):
+    for name in dict.fromkeys(e["dataset"] for e in files):
         sel = [e for e in files if e["dataset"] == name]
         faulty = [e for e in sel if e["fault_type_true"] != "none"]
         healthy = [e for e in sel if e["fault_type_true"] == "none"]

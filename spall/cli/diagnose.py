@@ -14,10 +14,18 @@ from spall_core.errors import OutputError, SpallError
 logger = logging.getLogger(__name__)
 
 EXAMPLES = """\
-examples:
-  spall diagnose rig.csv --bearing 6307 --rpm 1500
-  spall diagnose data/*.npz --bearing 6205 --rpm 1797 --json
-  spall diagnose rig.wav --shaft-hz 25 --bearing my_bearing.json --out results/ --force
+examples (the files are those the examples of `spall simulate --help` write):
+  spall diagnose rig_2mm.csv                     # rate, speed and bearing from the JSON sidecar
+  spall diagnose rig_2mm.csv --bearing 6307 --rpm 1500
+  spall diagnose noisy.npz raw.npz --json        # one JSON object per file per line
+  spall diagnose inband.wav --shaft-hz 25 --bearing my_bearing.json --out results/ --force
+  spall diagnose 1797_OR@6_21_DE12.npz           # CWRU: rate, speed and bearing known for this file
+
+A file's own rate and speed are used when none is given. A recording of spall's real-data manifest
+(CWRU, MFPT, HIT-SM; same name and sha256) is diagnosed at the manifest's rate and speed — for CWRU
+the RPM value stored in the original file — the same values `spall benchmark --real` uses; the
+summary says which speed was used and where it came from. A geometry JSON looks like
+{"n_balls": 8, "ball_diameter_mm": 22.225, "pitch_diameter_mm": 49.285} (mm or SI keys).
 
 exit codes: 0 the analysis ran (fault or not), 1 a bad file or impossible input, 2 usage error
 """
@@ -58,6 +66,9 @@ def _outputs(out_dir: Path, stem: str) -> dict[str, Path]:
 
 
 def _one(path, args, pipeline):
+    import dataclasses
+
+    from spall.realdata import identify
     from spall_io.reading import load_recording
 
     shaft = (
@@ -65,31 +76,46 @@ def _one(path, args, pipeline):
         if args.shaft_hz is not None
         else (None if args.rpm is None else args.rpm / 60.0)
     )
+    speed_source = None if shaft is None else ("given (--shaft-hz)" if args.rpm is None else "given (--rpm)")
     column = args.column
     if column is not None and column.isdigit():
         column = int(column)
+    fs, bearing = args.fs, args.bearing
+    # a documented recording (same name and sha256 as in spall's real-data manifest) is diagnosed at
+    # the manifest's rate and speed — the values `spall benchmark --real` uses, e.g. CWRU's stored
+    # X###RPM rather than the nominal speed in the file name
+    known = identify(path)
+    if known is not None:
+        if shaft is None:
+            shaft, speed_source = known.shaft_speed_hz, known.speed_source
+        fs = known.fs_hz if fs is None else fs
+        bearing = known.bearing if bearing is None else bearing
+        column = known.column if column is None else column
     rec = load_recording(
         path,
-        fs=args.fs,
+        fs=fs,
         shaft_speed_hz=shaft,
         column=column,
         channel=args.channel,
-        bearing=args.bearing,
+        bearing=bearing,
     )
+    if speed_source is None and rec.speed_source is not None:
+        speed_source = f"from {rec.speed_source}"
     for line in rec.info:
         logger.info("%s: %s", path, to_flags(line))
     if rec.shaft_speed_hz is None:
         raise SpallError(f"{path}: no shaft speed in the file; give --rpm or --shaft-hz")
     if rec.bearing is None:
         raise SpallError(f"{path}: no bearing geometry; give --bearing 6307|6205|mfpt|PATH.json")
-    return pipeline.run(
+    diag = pipeline.run(
         rec.signal,
         rec.fs_hz,
         shaft_speed_hz=rec.shaft_speed_hz,
         bearing=rec.bearing,
         file=str(path),
         scale_known=bool(rec.scale_known or rec.full_scale is not None),
-    ), rec
+    )
+    return dataclasses.replace(diag, shaft_speed_source=speed_source), rec
 
 
 def _write(diag, rec, out_dir: Path, *, force: bool):
