@@ -8,12 +8,14 @@ none, are reported without a width.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from diagnostics.denoise import RULES, wavelet_denoise
 from diagnostics.events import EventSettings, locate_events
+from diagnostics.events.impacts import FiniteBallMapping, ImpactSettings, locate_impacts
 from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
 from diagnostics.med import med
@@ -21,7 +23,7 @@ from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, DiagnosisStages, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.verdicts import Reason, VerdictPolicy
-from diagnostics.width import estimate_width
+from diagnostics.width import estimate_width, estimate_width_from_impacts
 from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
@@ -53,6 +55,10 @@ class DiagnosisConfig:
     model_floor_samples: float = 0.1
     # every threshold of the width verdict (min_samples, min_evidence, ...): diagnostics.verdicts
     verdicts: VerdictPolicy = field(default_factory=VerdictPolicy)
+    # the envelope event path for resonance-dominated records (real machines), tried when the step
+    # template gives no width; and the finite-ball mapping of its interval to the defect's extent
+    impacts: ImpactSettings = field(default_factory=ImpactSettings)
+    finite_ball: FiniteBallMapping = field(default_factory=FiniteBallMapping)
 
     def __post_init__(self):
         # options are checked here, before any work
@@ -151,39 +157,83 @@ class DiagnosisPipeline:
         try:
             ev = locate_events(timing_input, fs, fault_frequency_hz=fid.frequency_hz, settings=c.events)
         except SignalError as exc:
-            notes.append(f"entry/exit events could not be fitted: {exc}")
+            notes.append(f"entry/exit steps could not be fitted: {exc}")
+            ev = None
+        w = None
+        if ev is not None:
+            stages["events"] = ev
+            notes += list(ev.notes)
+            w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
+                               model_floor_samples=c.model_floor_samples, policy=c.verdicts,
+                               unreliable=self._clipping(vr, np.r_[ev.t_entry_s, ev.t_exit_s], fs))
+            if ev.secondary_events:
+                warnings.append("more than one step group per passage: two defects? no width reported")
+        if w is None or (w.width_m is None and not any(r.code == "clipping" for r in w.reasons)):
+            # the step model gives no width: a transfer path may have turned the steps into ringing
+            # bursts, whose timing the envelope path measures; it is chosen only when it sizes
+            imp, iw = self._impact_width(sig, fs, fid.frequency_hz, vr, notes)
+            if imp is not None:
+                stages["impacts"] = imp
+                if iw.width_m is not None or w is None:
+                    w = iw
+        if w is None:
             verdict = "No width: an outer-race fault, but its entry and exit events could not be found"
             if np.asarray(vr.clipped, bool).any():
                 verdict += " (clipped record: A/B timing near clipped samples is unreliable)"
             return Diagnosis(**common, **empty, verdict=verdict, verdict_code="events_not_found",
                              notes=tuple(notes), warnings=tuple(warnings), stages=DiagnosisStages(**stages))
-        stages["events"] = ev
-        notes += list(ev.notes)
-        reason = clipping_near_events(vr.clipped, np.r_[ev.t_entry_s, ev.t_exit_s], fs)
-        unreliable = () if reason is None else (
-            Reason(code="clipping", value=float(np.mean(vr.clipped)), limit=None, detail=reason),)
-        w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
-                           model_floor_samples=c.model_floor_samples, policy=c.verdicts,
-                           unreliable=unreliable)
         stages["width"] = w
-        if ev.secondary_events:
-            warnings.append("more than one step group per passage: two defects? no width reported")
-        passages = tuple(
-            Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),
-                    jump_exit=float(jb), inlier=bool(k))
-            for a, b, t, ja, jb, k in zip(ev.t_entry_s, ev.t_exit_s, ev.t_ab_s, ev.jump_a, ev.jump_b,
-                                          w.inliers, strict=True)
-        )
+        if w.method == "impact_envelope":
+            imp = stages["impacts"]
+            passages = tuple(Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(b - a),
+                                     jump_entry=float("nan"), jump_exit=float("nan"), inlier=True)
+                             for a, b in zip(imp.t_entry_s, imp.t_exit_s, strict=True))
+        else:
+            passages = tuple(
+                Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),
+                        jump_exit=float(jb), inlier=bool(k))
+                for a, b, t, ja, jb, k in zip(ev.t_entry_s, ev.t_exit_s, ev.t_ab_s, ev.jump_a, ev.jump_b,
+                                              w.inliers, strict=True)
+            )
+        deg = math.degrees
+        min_width = w.min_resolvable_width_m
         return Diagnosis(
             **common, n_passages=w.n_used, t_ab_s=w.t_ab_s, t_ab_ci_s=w.t_ab_ci_s,
             width_mm=None if w.width_m is None else w.width_m * 1e3,
             width_ci_mm=None if w.width_ci_m is None else (w.width_ci_m[0] * 1e3, w.width_ci_m[1] * 1e3),
-            resolvable=w.resolvable, min_resolvable_width_mm=w.min_resolvable_width_m * 1e3,
+            resolvable=w.resolvable,
+            min_resolvable_width_mm=None if not math.isfinite(min_width) else min_width * 1e3,
             width_upper_bound_mm=None if w.width_bound_m is None else w.width_bound_m * 1e3,
+            extent_deg=None if w.extent_rad is None else deg(w.extent_rad),
+            extent_ci_deg=None if w.extent_ci_rad is None else (deg(w.extent_ci_rad[0]),
+                                                                deg(w.extent_ci_rad[1])),
+            event_method=w.method,
             passages=passages, verdict=w.verdict, verdict_code=w.verdict_code, reasons=w.reasons,
             notes=tuple(notes), warnings=tuple(warnings),
             stages=DiagnosisStages(**stages),
         )
+
+    @staticmethod
+    def _clipping(vr, times_s, fs) -> tuple:
+        """The ``clipping`` reason when clipped samples lie next to the events, else ()."""
+        reason = clipping_near_events(vr.clipped, times_s, fs)
+        return () if reason is None else (
+            Reason(code="clipping", value=float(np.mean(vr.clipped)), limit=None, detail=reason),)
+
+    def _impact_width(self, sig, fs, fault_frequency_hz, vr, notes):
+        """(events, width) of the envelope event path, or (None, None) when the record cannot carry it."""
+        c = self.config
+        try:
+            imp = locate_impacts(sig, fs, fault_frequency_hz=fault_frequency_hz, settings=c.impacts)
+        except SignalError as exc:
+            notes.append(f"envelope event path not run: {exc}")
+            return None, None
+        w = estimate_width_from_impacts(
+            imp, bearing=vr.bearing, fault_frequency_hz=fault_frequency_hz, mapping=c.finite_ball,
+            unreliable=self._clipping(vr, np.r_[imp.t_entry_s, imp.t_exit_s], fs))
+        if w.width_m is None:
+            notes.append(f"envelope event path: {w.verdict[0].lower()}{w.verdict[1:]}")
+        return imp, w
 
 
 def diagnose(x, fs, *, shaft_speed_hz, bearing, config: DiagnosisConfig | None = None,

@@ -56,9 +56,12 @@ class DiagnosisStages:
     med : MEDResult
         The minimum-entropy deconvolution (``DiagnosisConfig.deconvolution="med"``).
     events : EventAnalysis
-        A and B of every passage (outer race only).
+        A and B of every passage from the step template (outer race only).
+    impacts : ImpactEvents
+        The envelope event path (entry onset → exit impact on the passage-averaged squared envelope,
+        :mod:`diagnostics.events.impacts`), run when the step template gives no width.
     width : WidthEstimate
-        The combined T_AB, the width and the verdict.
+        The combined T_AB, the width and the verdict (``method`` says which event path carried it).
     """
 
     validation: object | None = None
@@ -68,6 +71,7 @@ class DiagnosisStages:
     denoised: np.ndarray | None = None
     med: object | None = None
     events: object | None = None
+    impacts: object | None = None
     width: object | None = None
 
     def ran(self) -> tuple[str, ...]:
@@ -103,6 +107,11 @@ class Diagnosis:
     min_resolvable_width_mm: float | None
     passages: tuple[Passage, ...] = ()
     width_upper_bound_mm: float | None = None
+    #: the defect's angular extent Δφ about the bearing axis, degrees, and its 95 % interval
+    extent_deg: float | None = None
+    extent_ci_deg: tuple[float, float] | None = None
+    #: which event path carried T_AB: "step_template" (rig-rate steps) or "impact_envelope"
+    event_method: str | None = None
     #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
     shaft_speed_source: str | None = None
     verdict: str = ""
@@ -137,6 +146,9 @@ class Diagnosis:
             "resolvable": bool(self.resolvable),
             "min_resolvable_width_mm": _f(self.min_resolvable_width_mm),
             "width_upper_bound_mm": _f(self.width_upper_bound_mm),
+            "extent_deg": _f(self.extent_deg),
+            "extent_ci_deg": None if self.extent_ci_deg is None else [float(b) for b in self.extent_ci_deg],
+            "event_method": self.event_method,
             "passages": [{"t_entry_s": p.t_entry_s, "t_exit_s": p.t_exit_s} for p in self.passages],
             "verdict": self.verdict,
             "verdict_code": self.verdict_code,
@@ -157,7 +169,8 @@ class Diagnosis:
             ci = ""
             if self.width_ci_mm is not None:
                 ci = f" (95 % interval {self.width_ci_mm[0]:.3g}–{self.width_ci_mm[1]:.3g} mm)"
-            return f"outer-race spall, width L = {self.width_mm:.3g} mm{ci}"
+            ext = "" if self.extent_deg is None else f", extent {self.extent_deg:.3g}°"
+            return f"outer-race spall, width L = {self.width_mm:.3g} mm{ci}{ext}"
         if self.width_upper_bound_mm is not None:
             return (f"outer-race spall smaller than the record can resolve: L < "
                     f"{self.width_upper_bound_mm:.3g} mm")
@@ -194,9 +207,11 @@ class Diagnosis:
         if self.fault_type == "outer_race" and self.t_ab_s is not None:
             lo, hi = self.t_ab_ci_s
             caveat = "" if self.resolvable else " — the fit's value, not a measurement (see below)"
+            how = {"impact_envelope": ", entry onset to exit impact in the passage-averaged envelope",
+                   "step_template": ", entry and exit steps"}.get(self.event_method or "", "")
             lines.append(
                 f"  passages: {self.n_passages}; entry-to-exit time T_AB {self.t_ab_s * 1e6:.1f} µs "
-                f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs){caveat}"
+                f"(95 % {lo * 1e6:.1f}–{hi * 1e6:.1f} µs{how}){caveat}"
             )
         if self.verdict and self.width_mm is None:
             lines.append(f"  why: {self.verdict}")

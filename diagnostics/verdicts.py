@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 from spall_core.errors import ParameterError
 from spall_core.jsonsafe import json_safe
 
-__all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "VerdictPolicy", "judge",
+__all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "VerdictPolicy", "because", "judge",
            "verdict"]
 
 #: Reasons that leave a resolution statement possible (the record does not separate A and B).
@@ -223,7 +223,8 @@ PLAIN = {
 }
 
 
-def _because(reasons) -> str:
+def because(reasons) -> str:
+    """The reasons in plain words, each followed by its technical detail."""
     return "; ".join(f"{PLAIN[r.code]} ({r.detail})" for r in reasons)
 
 
@@ -238,11 +239,11 @@ def verdict(reasons, *, t_samples, evidence_b, width_m, width_ci_m, min_width_m,
         return ("width", f"width {width_m * 1e3:.3f} mm (95 % interval {width_ci_m[0] * 1e3:.3f}–"
                          f"{width_ci_m[1] * 1e3:.3f} mm)", None)
     if any(not r.separation for r in reasons):
-        return "no_width", "No width: " + _because(reasons), None
+        return "no_width", "No width: " + because(reasons), None
     if t_samples < policy.bound_max_factor * policy.min_samples and evidence_b >= policy.min_evidence[1]:
         # a clear exit and an interval of at most a few samples: the spall is narrower than this
         return ("below_resolution", f"below resolution: the spall is narrower than {bound_m * 1e3:.2f} mm "
-                                    f"(L < {bound_m * 1e3:.2f} mm; " + _because(reasons) + ")", bound_m)
+                                    f"(L < {bound_m * 1e3:.2f} mm; " + because(reasons) + ")", bound_m)
     return ("not_separable", "No width: entry and exit are not separable in this record ("
-            + _because(reasons) + f"); the smallest width it could resolve is {min_width_m * 1e3:.2f} mm",
+            + because(reasons) + f"); the smallest width it could resolve is {min_width_m * 1e3:.2f} mm",
             None)

@@ -25,10 +25,11 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from diagnostics.events import reject_outliers
-from diagnostics.verdicts import Reason, VerdictPolicy, judge, verdict
+from diagnostics.events.impacts import FiniteBallMapping
+from diagnostics.verdicts import Reason, VerdictPolicy, because, judge, verdict
 from spall_core.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
 
-__all__ = ["WidthEstimate", "estimate_width", "reject_outliers"]
+__all__ = ["WidthEstimate", "estimate_width", "estimate_width_from_impacts", "reject_outliers"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,6 +52,9 @@ class WidthEstimate:
     verdict_code: str = ""
     reasons: tuple[Reason, ...] = field(default=())
     width_bound_m: float | None = None
+    extent_rad: float | None = None
+    extent_ci_rad: tuple[float, float] | None = None
+    method: str = "step_template"
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -58,6 +62,7 @@ class WidthEstimate:
         d["t_ab_ci_s"] = list(self.t_ab_ci_s)
         d["width_ci_m"] = None if self.width_ci_m is None else list(self.width_ci_m)
         d["reasons"] = [r.to_dict() for r in self.reasons]
+        d["extent_ci_rad"] = None if self.extent_ci_rad is None else list(self.extent_ci_rad)
         return d
 
 
@@ -137,6 +142,62 @@ def estimate_width(
         verdict_code=code,
         reasons=tuple(reasons),
         width_bound_m=bound,
+        # Δφ = ωc·T_AB (Cui et al. 2016, Eq. 13), only beside a width
+        extent_rad=wc * t_ab if resolvable else None,
+        extent_ci_rad=(wc * ci[0], wc * ci[1]) if resolvable else None,
+    )
+
+
+def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, mapping=None,
+                                unreliable: tuple[Reason, ...] = ()) -> WidthEstimate:
+    """Width from the envelope event path (:func:`diagnostics.events.impacts.locate_impacts`).
+
+    The entry-onset → exit-impact interval T becomes the angular extent through the finite-ball
+    mapping (:class:`~diagnostics.events.impacts.FiniteBallMapping`: Δφ = ωc·T + c/R, c ∈ [−a, s]),
+    then ``L = D·sin(Δφ/2)``. A width is given only when the path found the entry and the exit
+    separable (``impacts.separable``) and nothing outside it (clipping) withholds it; otherwise the
+    verdict is ``not_separable`` (events found, entry not separable) or ``too_noisy`` (no events above
+    the background), with no bound: an entry hidden in the exit's rise does not bound the width.
+    """
+    mapping = FiniteBallMapping() if mapping is None else mapping
+    g = get_bearing(bearing)
+    fs = impacts.fs
+    wc = float(cage_speed_from_bpfo(fault_frequency_hz, g))
+    n = impacts.t_exit_s.size
+    keep = np.ones(n, bool)
+    t_ab = impacts.t_ab_s if impacts.t_ab_s is not None else float("nan")
+    ci = impacts.t_ab_ci_s if impacts.t_ab_ci_s is not None else (float("nan"), float("nan"))
+    reasons = list(unreliable)
+    if not impacts.detected:
+        reasons.insert(0, Reason(code="too_noisy", value=None, limit=None, detail=impacts.reason))
+    elif not impacts.separable:
+        reasons.insert(0, Reason(code="not_separable", value=None, limit=None, detail=impacts.reason))
+    extent, extent_ci = (None, None)
+    if impacts.t_ab_s is not None:
+        extent, extent_ci = mapping.extent_rad(t_ab, ci, cage_speed_rad_s=wc,
+                                               ball_radius_m=g.ball_diameter_m / 2,
+                                               raceway_diameter_m=g.outer_race_diameter_m)
+    raw = float(angle_to_width(extent, g)) if extent is not None else float("nan")
+    resolvable = not reasons
+    w = raw if resolvable else None
+    wci = ((float(angle_to_width(extent_ci[0], g)), float(angle_to_width(extent_ci[1], g)))
+           if resolvable else None)
+    if resolvable:
+        code = "width"
+        sentence = (f"width {w * 1e3:.3f} mm (95 % interval {wci[0] * 1e3:.3f}–{wci[1] * 1e3:.3f} mm; "
+                    f"extent {math.degrees(extent):.2f}°, from the entry onset to the exit impact)")
+    elif any(not r.separation for r in reasons):
+        code, sentence = "no_width", "No width: " + because(reasons)
+    else:
+        code = reasons[0].code
+        sentence = "No width: " + because(reasons)
+    return WidthEstimate(
+        t_ab_s=t_ab, t_ab_ci_s=(float(ci[0]), float(ci[1])), t_ab_samples=t_ab * fs, width_m=w,
+        width_ci_m=wci, raw_width_m=raw, resolvable=resolvable, min_resolvable_width_m=float("nan"),
+        cage_speed_rad_s=wc, n_used=n, n_rejected=0, inliers=keep, verdict=sentence, verdict_code=code,
+        reasons=tuple(reasons), width_bound_m=None, extent_rad=extent,
+        extent_ci_rad=None if extent_ci is None else (float(extent_ci[0]), float(extent_ci[1])),
+        method="impact_envelope",
     )
 
 

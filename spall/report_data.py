@@ -376,7 +376,7 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
             rec = load_recording(resolve(real_data_dir) / r.path, fs=r.fs_hz,
                                  shaft_speed_hz=r.shaft_speed_hz, bearing=r.bearing)
             diag = diagnose(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz, bearing=rec.bearing)
-            ap = averaged_passage_of(diag.stages.get("events"))
+            ap = averaged_passage_of(diag.stages.impacts)
             if ap is None:
                 sec.blocks.append(Notice(text=(
                     "The event stage of this build does not offer an averaged passage (`averaged_passage` "

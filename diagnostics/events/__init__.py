@@ -53,9 +53,13 @@ Each step is a module of small pure functions returning a small frozen result:
 ``step_template``  the estimator that runs steps 1–6 on one reading of the record
 ``locate``         :func:`locate_events`: the readings (resonance inverted or not) and the choice
 ``analysis``       :class:`EventAnalysis`, what the stage returns
+``impacts``        the envelope event path for resonance-dominated records (real machines): entry onset
+                   and exit impact in the passage-averaged squared envelope (:func:`locate_impacts`),
+                   and the finite-ball mapping of that interval to the defect's extent
 """
 
 from diagnostics.events.analysis import EventAnalysis
+from diagnostics.events.impacts import FiniteBallMapping, ImpactEvents, ImpactSettings, locate_impacts
 from diagnostics.events.influence import reject_outliers
 from diagnostics.events.locate import locate_events
 from diagnostics.events.passages import find_passages
@@ -66,10 +70,14 @@ from diagnostics.events.timing import StepPulse, step_pulse, timing_filter_respo
 __all__ = [
     "EventAnalysis",
     "EventSettings",
+    "FiniteBallMapping",
+    "ImpactEvents",
+    "ImpactSettings",
     "StepPulse",
     "find_passages",
     "invert_resonance",
     "locate_events",
+    "locate_impacts",
     "reject_outliers",
     "step_pulse",
     "timing_filter_response",

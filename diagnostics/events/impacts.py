@@ -1,0 +1,487 @@
+"""Entry onset and exit impact of a real spall: the passage-averaged squared envelope.
+
+On a real machine the ball's entry into an outer-race spall and its exit are not the clean steps of
+the rig-rate model (Cui et al., JSV 364 (2016)): a transfer path of structural modes turns them into
+bursts of ringing, and a passage reads as a weak entry event, then a strong exit impact (Sawalhi &
+Randall, MSSP 25 (2011) 846–870; ``shared/spec/diagnosis.md``). What survives any linear transfer
+path is *when* energy arrives. This estimator
+
+1. follows the strongest event of every fault period (so slow slip is tracked) and aligns the
+   passages on the whole passage (cross-correlation of each passage's squared envelope with the
+   running average);
+2. averages the squared envelope of candidate bands over the aligned passages (a period-synchronous
+   average: the events add up, the background does not);
+3. in each band, finds the quiet gap between passages, the **entry onset** (the foot of the first
+   event group after the gap) and the **exit impact** (the abruptly rising peak of the passage);
+4. combines the clearest bands (median) with a bootstrap over passages.
+
+A width is only given when the entry and the exit are *separable*: the entry forms its own event
+group clearly above the background, the bands agree, and a band spectrally disjoint from the
+clearest one confirms the interval (independent evidence, not one mode's ringing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from scipy import signal as sps
+
+from spall_core.errors import ParameterError, SignalError
+
+__all__ = ["BandReading", "FiniteBallMapping", "ImpactEvents", "ImpactSettings", "candidate_bands",
+           "locate_impacts"]
+
+# The 20th percentile of an averaged passage's level is its background: the gap between passages
+# holds well over 20 % of a period when the spall spans less than half the ball spacing.
+_BACKGROUND_PERCENTILE = 20
+_QUIET_PERCENTILE = 40        # the level below which the background's spread is measured
+_MAX_ALIGN_ITERATIONS = 3     # alignment converges in 1-2 passes on every record tried
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpactSettings:
+    """Settings of the envelope event path (values measured on HIT-SM MFS and simulated records).
+
+    Parameters
+    ----------
+    min_band_hz : float > 0
+        Lowest band edge, Hz: below about 1 kHz the shaft and structure carry deterministic vibration.
+    min_band_fault_multiple : float > 0
+        The band's lower edge is also at least this multiple of the fault frequency, so the envelope
+        measures modulation of high-frequency content and not the fault comb's own lines.
+    max_band_fraction : float in (0, 0.5)
+        Highest band edge as a fraction of ``fs`` (below the anti-alias roll-off).
+    smoothing_s : float > 0
+        Length of the Hann smoothing of the averaged envelope, s (0.1 ms: below the ~0.5 ms rise of
+        an entry group, above the envelope ripple of kHz ringing).
+    onset_sigma, onset_min_db : float > 0
+        The entry group clears the background by ``max(onset_sigma·σ, onset_min_db)`` dB, σ the
+        robust spread of the background level.
+    major_prominence_db : float > 0
+        An event group is a peak standing out by this much above the valleys on both sides.
+    min_dynamic_range_db : float > 0
+        A band is read only when its averaged passage peaks this far above its background (20 dB:
+        the OR files of HIT-SM MFS show 30–36 dB, noise-dominated records under 20).
+    min_entry_contrast_db : float > 0
+        The entry group's peak above the background for the entry to count as clearly present.
+    min_quiet_fraction : float in (0, 1)
+        Share of the period that must be background (between passages).
+    entry_fraction : float in (0.5, 1)
+        Where the exit sits in the window of one period cut around it (0.7: room for entries up to
+        0.6 of a period before it).
+    n_bands : int >= 1
+        Bands combined (the clearest by dynamic range).
+    agree_tolerance : float > 0
+        Relative tolerance within which two bands' intervals agree.
+    n_bootstrap : int >= 20
+        Bootstrap resamples of the passages for the interval.
+    max_lag_fraction : float in (0, 0.2)
+        Largest alignment shift of a passage, as a fraction of the period (cage slip 1–2 %).
+    min_passages : int >= 5
+        Fewest passages averaged.
+    seed : int
+        Seed of the bootstrap.
+    """
+
+    min_band_hz: float = 1000.0
+    min_band_fault_multiple: float = 20.0
+    max_band_fraction: float = 0.45
+    smoothing_s: float = 1e-4
+    onset_sigma: float = 6.0
+    onset_min_db: float = 3.0
+    major_prominence_db: float = 10.0
+    min_dynamic_range_db: float = 20.0
+    min_entry_contrast_db: float = 15.0
+    min_quiet_fraction: float = 0.2
+    entry_fraction: float = 0.7
+    n_bands: int = 3
+    agree_tolerance: float = 0.15
+    n_bootstrap: int = 100
+    max_lag_fraction: float = 0.03
+    min_passages: int = 20
+    seed: int = 0
+
+    def __post_init__(self):
+        positive = ("min_band_hz", "min_band_fault_multiple", "smoothing_s", "onset_sigma", "onset_min_db",
+                    "major_prominence_db", "min_dynamic_range_db", "min_entry_contrast_db",
+                    "agree_tolerance")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"ImpactSettings.{name}={v!r} must be a finite number > 0")
+        for name, lo, hi in (("max_band_fraction", 0, 0.5), ("min_quiet_fraction", 0, 1),
+                             ("entry_fraction", 0.5, 1), ("max_lag_fraction", 0, 0.2)):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and lo < v < hi):
+                raise ParameterError(f"ImpactSettings.{name}={v!r} must lie in ({lo}, {hi})")
+        for name, lo in (("n_bands", 1), ("n_bootstrap", 20), ("min_passages", 5)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ParameterError(f"ImpactSettings.{name}={v!r} must be an int >= {lo}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ParameterError(f"ImpactSettings.seed={self.seed!r} must be an int")
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class BandReading:
+    """Entry onset and exit impact read in one band's averaged passage (samples of the window)."""
+
+    band_hz: tuple[float, float]
+    dynamic_range_db: float
+    onset: int | None
+    exit: int | None
+    n_groups: int = 0
+    rise_s: float = 0.0
+    entry_contrast_db: float = 0.0
+    start: int = 0          # the window re-read from here (start of the quiet gap)
+    crossing: int = 0       # where the entry group clears the background (re-read frame)
+    first_core: int = 0     # first sample of the entry group's core (re-read frame)
+    exit_pos: int = 0       # exit peak (re-read frame)
+    onset_pos: int = 0      # entry foot (re-read frame)
+
+    @property
+    def valid(self) -> bool:
+        return self.onset is not None
+
+    @property
+    def interval(self) -> int:
+        """Entry onset → exit impact, samples."""
+        return self.exit_pos - self.onset_pos
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImpactEvents:
+    """Result of :func:`locate_impacts` (times in s).
+
+    ``t_s``/``level`` are the averaged passage of the clearest band (0 at its exit impact);
+    ``t_entry_s``/``t_exit_s`` the located events of every passage; ``separable`` whether a width may be
+    given, with ``reason`` saying why not.
+    """
+
+    fs: float
+    t_s: np.ndarray
+    level: np.ndarray
+    band_hz: tuple[float, float]
+    t_ab_s: float | None
+    t_ab_ci_s: tuple[float, float] | None
+    t_entry_s: np.ndarray
+    t_exit_s: np.ndarray
+    n_passages: int
+    readings: tuple[BandReading, ...]
+    detected: bool
+    separable: bool
+    reason: str | None
+
+    @property
+    def averaged_passage(self) -> dict:
+        """The averaged passage with the located events on its time axis (0 at the exit impact), for
+        figures: ``{t_s, level, t_entry_s, t_exit_s}``."""
+        located = self.t_ab_s is not None
+        return {"t_s": self.t_s, "level": self.level, "t_entry_s": -self.t_ab_s if located else None,
+                "t_exit_s": 0.0 if located else None}
+
+
+def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = None):
+    """One-octave bands at half-octave steps and two-octave bands at octave steps, above the comb, Hz."""
+    s = ImpactSettings() if settings is None else settings
+    lo = max(s.min_band_hz, s.min_band_fault_multiple * fault_frequency_hz)
+    hi = s.max_band_fraction * fs
+    bands = []
+    for width, step in ((2.0, math.sqrt(2.0)), (4.0, 2.0)):
+        f = lo
+        while f * width <= hi * (1 + 1e-9):
+            bands.append((f, f * width))
+            f *= step
+    if not bands and hi > 1.5 * lo:
+        bands.append((lo, hi))
+    return bands
+
+
+def _squared_envelope(x, fs, band):
+    sos = sps.butter(4, band, btype="bandpass", fs=fs, output="sos")
+    return np.abs(sps.hilbert(sps.sosfiltfilt(sos, x))) ** 2
+
+
+def _smooth(e, n):
+    if n <= 1:
+        return e
+    k = np.hanning(n + 2)[1:-1]
+    return np.convolve(e, k / k.sum(), mode="same")
+
+
+def _track(e, period, max_lag):
+    """Strongest event of every period: from the record's strongest, each next (previous) one searched
+    within ``max_lag`` of the last one ± one period, so slow slip and speed drift are followed."""
+    i0 = int(np.argmax(e))
+    idx = [i0]
+    for direction in (1, -1):
+        last = i0
+        while True:
+            c = last + direction * period
+            lo, hi = int(c - max_lag), int(c + max_lag) + 1
+            if lo < 0 or hi > e.size:
+                break
+            last = lo + int(np.argmax(e[lo:hi]))
+            idx.append(last)
+    return np.unique(np.asarray(idx))
+
+
+def _windows(e, idx, pre, post):
+    return np.stack([e[i - pre: i + post] for i in idx])
+
+
+def _align(e, idx, pre, post, max_lag):
+    """Shift each passage to best match the average of all (normalised cross-correlation)."""
+    def inside(i):
+        return i[(i - pre - max_lag >= 0) & (i + post + max_lag <= e.size)]
+
+    idx = inside(idx)
+    lags = np.arange(-max_lag, max_lag + 1)
+    for _ in range(_MAX_ALIGN_ITERATIONS):
+        tmpl = _windows(e, idx, pre, post).mean(axis=0)
+        tmpl = tmpl - tmpl.mean()
+        tmpl /= np.linalg.norm(tmpl) + 1e-300
+        shift = np.empty(idx.size, int)
+        for k, i in enumerate(idx):
+            seg = e[i - pre - max_lag: i + post + max_lag]
+            wins = np.lib.stride_tricks.sliding_window_view(seg, pre + post)
+            wins = wins - wins.mean(axis=1, keepdims=True)
+            shift[k] = lags[int(np.argmax(wins @ tmpl / (np.linalg.norm(wins, axis=1) + 1e-300)))]
+        new = inside(idx + shift)
+        if np.array_equal(new, idx):
+            break
+        idx = new
+    return idx
+
+
+def _level(avg, fs, s: ImpactSettings):
+    """Averaged squared envelope, smoothed, in dB below its maximum."""
+    lv = np.maximum(_smooth(avg, max(3, round(s.smoothing_s * fs))), 1e-300)
+    return 10 * np.log10(lv / lv.max())
+
+
+def _foot(level, crossing, core):
+    """Foot of the entry's rising edge: the hinge of a flat-then-rising line fitted to the dB level.
+
+    The level is flat at the background before the entry and rises roughly linearly in dB (energy
+    growing exponentially) up to the entry group's peak. A threshold crossing lags the foot by the time
+    the rise takes to clear the threshold; the hinge of a two-segment least-squares fit does not.
+    """
+    top = core + int(np.argmax(level[core: core + max(1, core - crossing) + 1]))
+    lo = max(0, crossing - 2 * (top - crossing) - 4)
+    seg = level[lo: top + 1]
+    if seg.size < 6:
+        return crossing
+    t = np.arange(seg.size, dtype=float)
+    best, best_k = np.inf, crossing - lo
+    for k in range(1, min(seg.size - 2, top - lo)):
+        flat = seg[:k].mean()
+        tt = t[k:] - t[k]
+        slope = np.dot(tt, seg[k:] - flat) / max(np.dot(tt, tt), 1e-12)
+        sse = float(np.sum((seg[:k] - flat) ** 2) + np.sum((seg[k:] - flat - slope * tt) ** 2))
+        if sse < best:
+            best, best_k = sse, k
+    return lo + best_k
+
+
+def _rise_rate(level, peak):
+    """dB per sample from the valley before ``peak`` (or 20 dB below it) up to the peak."""
+    k = peak
+    while k > 0 and level[k - 1] <= level[k] and level[peak] - level[k - 1] < 20.0:
+        k -= 1
+    return (level[peak] - level[k]) / max(peak - k, 1)
+
+
+def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
+    """Entry onset and exit impact in one band's averaged passage."""
+    level = _level(avg, fs, s)
+    n = level.size
+    bg = float(np.percentile(level, _BACKGROUND_PERCENTILE))
+    quiet = level[level <= np.percentile(level, _QUIET_PERCENTILE)]
+    sigma = 1.4826 * float(np.median(np.abs(quiet - np.median(quiet))))
+    thr = bg + max(s.onset_sigma * sigma, s.onset_min_db)
+    dyn = float(level.max() - bg)
+    rise_s = 1.0 / (band[1] - band[0]) + s.smoothing_s
+    none = BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=None, exit=None, rise_s=rise_s)
+    if dyn < s.min_dynamic_range_db or (level <= thr).mean() < s.min_quiet_fraction:
+        return none
+    # event cores lie above half the dynamic range (dB); the longest run without one is the gap
+    # between passages, so the passage is re-read from the start of that gap
+    core = level > bg + 0.5 * dyn
+    runs = np.flatnonzero(np.diff(np.r_[0, (~core).astype(int), 0]) != 0).reshape(-1, 2)
+    start = int(runs[int(np.argmax(runs[:, 1] - runs[:, 0])), 0])
+    lev = np.roll(level, -start)
+    core = np.roll(core, -start)
+    first_core = int(np.argmax(core))
+    # entry: walk back from the first core while the level stays significantly above the background
+    # (dips shorter than two smoothing lengths do not end the group), then take the foot of the rise
+    gap = max(2, round(2 * s.smoothing_s * fs))
+    crossing = k = first_core
+    while k > 0:
+        k -= 1
+        if lev[k] > thr:
+            crossing = k
+        elif crossing - k > gap:
+            break
+    onset_pos = _foot(lev, crossing, first_core)
+    peaks, _ = sps.find_peaks(np.r_[-np.inf, lev, -np.inf], prominence=s.major_prominence_db)
+    groups = [int(p) for p in peaks - 1 if core[p - 1] and p - 1 >= onset_pos] or [int(np.argmax(lev))]
+    # the exit impact is the group that rises most abruptly: the entry builds up over the ball's
+    # de-stressing, beats of the ringing after the exit swell slowly, the impact does not
+    exit_pos = max(groups, key=lambda p: _rise_rate(lev, p))
+    if exit_pos <= onset_pos:
+        return none
+    contrast = float(lev[groups[0]] - bg) if groups[0] < exit_pos else 0.0
+    return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=(onset_pos + start) % n,
+                       exit=(exit_pos + start) % n, n_groups=len(groups), rise_s=rise_s,
+                       entry_contrast_db=contrast, start=start, crossing=crossing, first_core=first_core,
+                       exit_pos=exit_pos, onset_pos=onset_pos)
+
+
+def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
+    """The interval of ``r`` re-read in a resampled average: the exit peak near its position, the foot
+    from the same crossing. The bootstrap thus measures the timing's precision, while which group is
+    the entry and which the exit is decided once, on all passages."""
+    lev = np.roll(_level(avg, fs, s), -r.start)
+    w = max(2, int(r.rise_s * fs))
+    lo, hi = max(r.exit_pos - w, r.onset_pos + 1), min(r.exit_pos + w + 1, lev.size)
+    return lo + int(np.argmax(lev[lo:hi])) - _foot(lev, r.crossing, r.first_core)
+
+
+def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None = None) -> ImpactEvents:
+    """Entry onset → exit impact interval of an outer-race spall from the passage-averaged envelope.
+
+    Parameters
+    ----------
+    x : (n,) array
+        The record (any units).
+    fs : float
+        Sampling rate, Hz.
+    fault_frequency_hz : float
+        Measured ball-pass frequency of the outer race, Hz (the period of the passages).
+    settings : ImpactSettings, optional
+
+    Returns
+    -------
+    ImpactEvents
+
+    Raises
+    ------
+    SignalError
+        When no band lies above the fault comb below the Nyquist rate, or too few passages fit.
+    """
+    s = ImpactSettings() if settings is None else settings
+    x = np.asarray(x, float)
+    period = fs / fault_frequency_hz
+    bands = candidate_bands(fs, fault_frequency_hz, s)
+    if not bands:
+        raise SignalError(f"no band of at least one octave between {s.min_band_hz:g} Hz (or "
+                          f"{s.min_band_fault_multiple:g}× the fault frequency) and "
+                          f"{s.max_band_fraction:g}·fs")
+    max_lag = max(2, round(s.max_lag_fraction * period))
+    pre = round(s.entry_fraction * period)
+    post = int(period) - pre
+    e_track = _squared_envelope(x, fs, (bands[0][0], s.max_band_fraction * fs))
+    idx = _track(_smooth(e_track, max(3, round(2 * s.smoothing_s * fs))), period, 2 * max_lag)
+    idx = _align(e_track, idx, pre, post, max_lag)
+    if idx.size < s.min_passages:
+        raise SignalError(f"{idx.size} passages fit in the record; the envelope path needs {s.min_passages}")
+    wins = [_windows(_squared_envelope(x, fs, b), idx, pre, post) for b in bands]
+    readings = [_read_band(w.mean(axis=0), fs, b, s) for w, b in zip(wins, bands, strict=True)]
+    order = sorted(range(len(bands)), key=lambda k: -readings[k].dynamic_range_db)
+    chosen = [k for k in order if readings[k].valid][: s.n_bands]
+    n = pre + post
+    lead = readings[chosen[0]] if chosen else None
+    lvl = wins[order[0]].mean(axis=0)
+    common = dict(fs=float(fs), t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs, level=lvl / lvl.max(),
+                  band_hz=tuple(bands[chosen[0] if chosen else order[0]]), n_passages=int(idx.size),
+                  readings=tuple(readings))
+    if lead is None:
+        return ImpactEvents(t_ab_s=None, t_ab_ci_s=None, t_entry_s=np.array([]), t_exit_s=idx / fs,
+                            detected=False, separable=False,
+                            reason=f"no band shows passage events {s.min_dynamic_range_db:g} dB above "
+                                   "the background", **common)
+    per_band = np.array([readings[k].interval for k in chosen]) / fs
+    t_ab = float(np.median(per_band))
+    rng = np.random.default_rng(s.seed)
+    boots = np.empty(s.n_bootstrap)
+    for b in range(s.n_bootstrap):
+        pick = rng.integers(0, idx.size, idx.size)
+        boots[b] = np.median([_reread(wins[k][pick].mean(axis=0), fs, readings[k], s) for k in chosen]) / fs
+    lo, hi = np.percentile(boots, [2.5, 97.5])
+    lo, hi = min(lo, t_ab), max(hi, t_ab)
+
+    def close(v):
+        return abs(v / t_ab - 1) <= s.agree_tolerance
+
+    clear_entry = [readings[k].n_groups >= 2 and readings[k].entry_contrast_db >= s.min_entry_contrast_db
+                   for k in chosen]
+    lead_band = bands[chosen[0]]
+    confirmed = any(r.valid and (b[0] >= lead_band[1] or b[1] <= lead_band[0]) and close(r.interval / fs)
+                    for r, b in zip(readings, bands, strict=True))
+    reason = None
+    if sum(clear_entry) * 2 <= len(chosen):
+        reason = "the entry does not stand out as an event group of its own"
+    elif sum(close(v) for v in per_band) < 2:
+        reason = "the bands disagree on the interval"
+    elif not confirmed:
+        reason = "no spectrally independent band confirms the interval"
+    t_exit = (idx + (lead.exit - pre)) / fs
+    return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
+                        t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason, **common)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FiniteBallMapping:
+    """Entry-onset → exit-impact interval to the defect's angular extent, for a ball of finite size.
+
+    Geometry of a ball of radius r over the edges of an outer-race spall (Sawalhi & Randall, MSSP 25
+    (2011) 846–870; Moazen-Ahmadi & Howard, JSV 385 (2016)). Let x be the ball centre's position along
+    the raceway from the leading edge, v = ω_c·D/2 its speed, δ0 the elastic approach of the loaded ball
+    and a ≈ sqrt(r·δ0) the Hertz half-width of its contact in the rolling direction.
+
+    * The **entry onset** is the start of de-stressing: the leading edge of the contact patch reaches
+      the edge of the spall at x = −a.
+    * Pivoting on the leading edge the ball centre may drop by r − sqrt(r² − x²) ≈ x²/2r, so the ball is
+      unloaded once x ≥ s = sqrt(2·r·δ0); symmetrically it meets the trailing edge again at x = L − s
+      (the **exit impact**) and is fully re-stressed at x ≈ L (``simulator.realistic`` measures the
+      same instants in the 5-DOF model).
+    * The envelope peak of the exit lies between re-contact and full re-stress, so the measured T
+      satisfies L − s ≤ v·T + a ≤ L + a, i.e. L ∈ [v·T − a, v·T + s].
+
+    Hence Δφ = ω_c·T + c/R with c ∈ [−a, s] and R = D/2: the estimate takes the middle of that range and
+    its half-range enters the interval as a systematic term, added in quadrature to the statistical one.
+    δ0 is not known on a machine; ``approach_max_m`` bounds it.
+
+    Parameters
+    ----------
+    approach_max_m : float > 0
+        Largest elastic approach of the most loaded ball, m (10 µm: a ball bearing of 6205–6307 size at
+        a few kN; 1–5 µm at light loads).
+    """
+
+    approach_max_m: float = 10e-6
+
+    def __post_init__(self):
+        if not (isinstance(self.approach_max_m, int | float) and 0 < self.approach_max_m < 1e-3):
+            raise ParameterError(f"approach_max_m={self.approach_max_m!r} must lie in (0, 1e-3) m")
+
+    def offsets_m(self, ball_radius_m):
+        """(−a, s): the range of L − v·T, m."""
+        a = math.sqrt(ball_radius_m * self.approach_max_m)
+        return -a, math.sqrt(2.0) * a
+
+    def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m):
+        """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s."""
+        lo_c, hi_c = self.offsets_m(ball_radius_m)
+        radius = raceway_diameter_m / 2
+        mid, half = 0.5 * (lo_c + hi_c) / radius, 0.5 * (hi_c - lo_c) / radius
+        phi = cage_speed_rad_s * t_s + mid
+        below = cage_speed_rad_s * (t_s - t_ci_s[0])
+        above = cage_speed_rad_s * (t_ci_s[1] - t_s)
+        return phi, (max(phi - math.hypot(below, half), 0.0), phi + math.hypot(above, half))

@@ -1,0 +1,68 @@
+"""Widths of the HIT-SM MFS outer-race defects of documented extent (2°, 5°, 8°; 6205 at 51.2 kHz).
+
+The issue's targets, on measured data: for OR5 and OR8 (6 files) the extent within ±15 % of the
+documented one on at least 4, and none off by more than 30 % with the truth outside its interval; for
+OR2 within ±25 % or no width; the inner-race control gets no outer-race width.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+from diagnostics.pipeline import DiagnosisPipeline
+from spall.realdata import RECORDINGS
+from spall_io.reading import load_recording
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+HIT = {r.name: r for r in RECORDINGS if r.name.startswith("hit-")}
+
+
+@functools.cache
+def _diagnose(root, name):
+    r = HIT[name]
+    rec = load_recording(root / r.path, fs=r.fs_hz, shaft_speed_hz=r.shaft_speed_hz, bearing=r.bearing)
+    return DiagnosisPipeline().run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz,
+                                   bearing=rec.bearing, warn=False), r
+
+
+def test_or5_or8_extents_within_15_percent_on_at_least_four(real_data_dir):
+    within, confident_wrong = 0, []
+    for size in (5, 8):
+        for rpm in (600, 900, 1200):
+            d, r = _diagnose(real_data_dir, f"hit-or{size}-{rpm}")
+            assert d.fault_type == "outer_race"
+            if d.extent_deg is None:
+                continue
+            err = d.extent_deg / r.extent_deg - 1
+            within += abs(err) <= 0.15
+            lo, hi = d.extent_ci_deg
+            if abs(err) > 0.30 and not lo <= r.extent_deg <= hi:
+                confident_wrong.append(r.name)
+            assert d.width_mm is not None and d.event_method == "impact_envelope"
+    assert within >= 4
+    assert not confident_wrong
+
+
+@pytest.mark.parametrize("rpm", [600, 900, 1200])
+def test_or2_within_25_percent_or_no_width(real_data_dir, rpm):
+    d, r = _diagnose(real_data_dir, f"hit-or2-{rpm}")
+    assert d.fault_type == "outer_race"
+    if d.extent_deg is not None:
+        assert d.extent_deg == pytest.approx(r.extent_deg, rel=0.25)
+    else:
+        assert d.width_mm is None
+
+
+def test_inner_race_control_gets_no_outer_race_width(real_data_dir):
+    d, _ = _diagnose(real_data_dir, "hit-ir8-1200")
+    assert d.width_mm is None
+
+
+def test_json_carries_the_extent(real_data_dir):
+    d, _ = _diagnose(real_data_dir, "hit-or8-1200")
+    j = d.to_dict()
+    assert j["extent_deg"] == pytest.approx(d.extent_deg)
+    assert j["extent_ci_deg"][0] < j["extent_deg"] < j["extent_ci_deg"][1]
+    assert j["event_method"] == "impact_envelope" and j["width_mm"] > 0
