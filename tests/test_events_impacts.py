@@ -36,16 +36,17 @@ def passages_record(*, fs=51200.0, f_fault=50.0, t_ab_s=2e-3, n_periods=120, ent
     m = int(3e-3 * fs)
     while t + period < n / fs:
         t += period * (1 + jitter * rng.standard_normal())
-        i_exit = int(round(t * fs))
+        i_exit = round(t * fs)
         if i_exit + m >= n:
             break
         t_exit.append(t)
         ring = _ringing(m, fs, 6000, 0.03, rng) + 0.7 * _ringing(m, fs, 11000, 0.02, rng)
         x[i_exit: i_exit + m] += ring
         if entry:
-            i_on = i_exit - int(round(t_ab_s * fs))
+            i_on = i_exit - round(t_ab_s * fs)
             k = np.arange(m)
-            grow = np.minimum(np.exp((k / fs - 0.4e-3) / 0.08e-3), 1.0) * np.exp(-np.maximum(k / fs - 0.4e-3, 0) / 0.3e-3)
+            t_k = k / fs - 0.4e-3          # the entry group peaks 0.4 ms after its onset
+            grow = np.minimum(np.exp(t_k / 0.08e-3), 1.0) * np.exp(-np.maximum(t_k, 0) / 0.3e-3)
             burst = rng.standard_normal(m) * grow * 0.3
             x[i_on: i_on + m] += np.convolve(burst, _ringing(64, fs, 8000, 0.05, rng), "same")
     sig_power = np.mean(x**2)
