@@ -119,6 +119,9 @@ class SimulatedRecord:
     settle_s: float
     model_time_of_first_sample_s: float
     seed: object = None
+    #: labels of the realistic path (:mod:`simulator.realistic`), merged into the sidecar; None on
+    #: the paper's path (whose sidecar is unchanged)
+    extra_labels: dict | None = None
 
     @property
     def resonance_hz(self) -> float:
@@ -189,6 +192,7 @@ class SimulatedRecord:
                 "stop_attenuation_db": acquisition.STOP_ATTENUATION_DB,
             },
             "model": self.params.to_dict(),
+            **(self.extra_labels or {}),
         }
 
 
@@ -363,6 +367,7 @@ def simulate_record(
     seed=0,
     settle_s=0.025,
     keep_outer_race=False,
+    realism=None,
 ) -> SimulatedRecord:
     """Simulate one record of the faulty bearing as the rig acquires it (Cui et al. 2016).
 
@@ -400,6 +405,10 @@ def simulate_record(
         Model time integrated and discarded before the anti-alias filter's first input sample, s.
     keep_outer_race : bool
         Also return the outer-race acceleration yp'' through the same chain.
+    realism : simulator.realistic.Realism or None
+        None (default): the paper's model. Otherwise the realistic path: finite ball in the spall,
+        structural transfer path, speed fluctuation, and the per-passage event labels
+        (:mod:`simulator.realistic`).
 
     Returns
     -------
@@ -482,6 +491,20 @@ def simulate_record(
         raise ParameterError(f"speed_drift={drift!r} stops the cage during the settling interval; reduce it")
 
     slip_rng, noise_rng = _child_generators(seed)
+    if realism is not None:
+        from simulator import realistic
+
+        if not isinstance(realism, realistic.Realism):
+            raise ParameterError(
+                f"realism must be a simulator.realistic.Realism, got {type(realism).__name__}"
+            )
+        real_rng = realistic.realism_generator(seed)
+        fl = realistic.draw_fluctuation(
+            real_rng, rms=realism.speed_fluctuation, band_hz=realism.fluctuation_band_hz
+        )
+        law = realistic.FluctuatingCageLaw(law.w0, law.a, law.tm, fl)
+        if float(np.min(law.speed(np.linspace(0.0, t_end, 1001)))) <= 0.5 * wc:
+            raise ParameterError("speed_fluctuation and speed_drift together slow the cage below half speed")
     sigma_theta = slip * (2.0 * math.pi / geometry.n_balls) / math.sqrt(2.0)
     ev = _defect_events(
         n_balls=geometry.n_balls,
@@ -517,22 +540,29 @@ def simulate_record(
         ev.ev_t.size,
         t_rec0,
     )
-    ybdd, ypdd, _ = _integrator.integrate(
-        y0,
-        p,
-        h,
-        n_steps,
-        i_out0,
-        n_int,
-        ev.ca0,
-        ev.sa0,
-        ev.beta0,
-        ev.ev_t,
-        ev.ev_ball,
-        ev.ev_kind,
-        ev.ev_c,
-        ev.ev_s,
-    )
+    if realism is not None:
+        ybdd, ypdd, real_labels = realistic.integrate(
+            realism, real_rng, params=params, geometry=geometry, ev=ev, law=law, y0=y0, p=p, h=h,
+            n_steps=n_steps, i_out0=i_out0, n_int=n_int, fs_out=fs, fs_int=fs_int,
+            defect_angle=defect_angle if width > 0 else 0.0, t_rec0=t_rec0,
+        )
+    else:
+        ybdd, ypdd, _ = _integrator.integrate(
+            y0,
+            p,
+            h,
+            n_steps,
+            i_out0,
+            n_int,
+            ev.ca0,
+            ev.sa0,
+            ev.beta0,
+            ev.ev_t,
+            ev.ev_ball,
+            ev.ev_kind,
+            ev.ev_c,
+            ev.ev_s,
+        )
     if not np.all(np.isfinite(ybdd)):
         raise SignalError(
             f"the integration diverged at {fs_int:g} Hz (stiff parameters?); raise oversample or check params"
@@ -580,4 +610,5 @@ def simulate_record(
         settle_s=settle,
         model_time_of_first_sample_s=t_rec0,
         seed=seed,
+        extra_labels=None if realism is None else real_labels(inside, entries, exits),
     )

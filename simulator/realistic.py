@@ -1,0 +1,336 @@
+"""The realistic simulation path: finite ball in the spall, structural transfer path, speed fluctuation.
+
+The paper's model (Cui et al. 2016, Tables 2 and 3) stays the default of
+:func:`simulator.model.simulate_record`; ``simulate_record(..., realism=Realism())`` switches on
+
+* the finite-ball depth profile of :mod:`simulator.defect` (``ball_path``): the ball unloads a little
+  after the leading edge and re-loads — the exit impact — a little before the trailing edge;
+* the transfer path of :mod:`simulator.transfer` (``n_modes``): the measured signal is the outer-race
+  acceleration yp'' through randomly drawn in-band modes and a sensor resonance, instead of the
+  5-DOF unit resonator yb'';
+* a slow random speed fluctuation (``speed_fluctuation``): the cage speed is
+  ``ωc(t) = ωc·(1 + Σi εi cos(2π fi t + ψi))`` with 3 components, fi log-uniform in 0.2–2 Hz, ψi
+  uniform, and the εi scaled so that the RMS of the relative speed deviation equals
+  ``speed_fluctuation`` (on top of the linear ``speed_drift`` and the per-passage ``slip``). Every
+  label time follows the actual speed (the entry/exit instants invert the cage angle exactly).
+
+Event labels of every passage (seconds from the first output sample; ``null`` where absent):
+
+``entries_s`` (entry onset: the ball centre at the leading edge, x = 0), ``contact_loss_s`` (its
+approach δj first turns negative), ``impact_s`` (δj turns positive again after the loss: the exit
+impact), ``reload_s`` (the ball centre at the trailing edge, x = L: the depth allowance is back to
+zero and the ball carries its healthy share; identical to ``exits_s``), ``passage_t_ab_s`` (the
+kinematic Δφd/ωc of that passage, = exit − entry at the actual speed) and ``n_contact_changes``
+(sign changes of δj inside the spall; 2 for a clean loss-and-impact, 0 for a ball that never
+unloads, more if it chatters). Contact changes are found at the integration rate.
+
+Measured event instants (noise-free, 491.52 kHz internal rate, 1500 rpm, defect at the load-zone
+centre; ``bench/realistic_events.py``; times relative to the geometric entry, fractions of
+T = Δφd/ωc; "—": the ball never unloads):
+
+{TABLE}
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from spall.errors import ParameterError
+
+__all__ = ["FluctuatingCageLaw", "Realism", "passage_events", "realism_generator"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Realism:
+    """Options of the realistic path (module docstring).
+
+    Parameters
+    ----------
+    ball_path : bool
+        Finite-ball depth profile (True) or the paper's rectangular depth (False).
+    n_modes : int in [0, 20] or None
+        Number of in-band structural modes of the drawn transfer path; 0 = the sensor resonance
+        alone on the outer race; None = no transfer path (the measured signal is yb'' as in the paper).
+    speed_fluctuation : float in [0, 0.1]
+        RMS of the relative slow speed fluctuation (0.005 = 0.5 %).
+    fluctuation_band_hz : (float, float)
+        Range of the fluctuation's component frequencies, Hz.
+    transfer_path : TransferPath or None
+        A given path instead of a random draw (``n_modes`` is then ignored).
+    """
+
+    ball_path: bool = True
+    n_modes: int | None = 3
+    speed_fluctuation: float = 0.0
+    fluctuation_band_hz: tuple[float, float] = (0.2, 2.0)
+    transfer_path: object = None
+
+    def __post_init__(self):
+        if self.n_modes is not None and (
+            isinstance(self.n_modes, bool)
+            or not isinstance(self.n_modes, int | np.integer)
+            or not 0 <= self.n_modes <= 20
+        ):
+            raise ParameterError(
+                f"n_modes={self.n_modes!r} must be an integer in [0, 20] or None (no transfer path)"
+            )
+        sf = self.speed_fluctuation
+        if (
+            isinstance(sf, bool)
+            or not isinstance(sf, int | float)
+            or not (math.isfinite(sf) and 0 <= sf <= 0.1)
+        ):
+            raise ParameterError(
+                f"speed_fluctuation={sf!r} must be in [0, 0.1] (a fraction: 0.005 = 0.5 % RMS)"
+            )
+        lo, hi = self.fluctuation_band_hz
+        if not 0 < lo <= hi <= 50:
+            raise ParameterError(
+                f"fluctuation_band_hz={self.fluctuation_band_hz!r} must satisfy 0 < lo <= hi <= 50 Hz"
+            )
+
+    def to_dict(self) -> dict:
+        return {
+            "ball_path": bool(self.ball_path),
+            "n_modes": None if self.n_modes is None else int(self.n_modes),
+            "speed_fluctuation": float(self.speed_fluctuation),
+            "fluctuation_band_hz": list(self.fluctuation_band_hz),
+        }
+
+
+def realism_generator(seed) -> np.random.Generator:
+    """A third stream of the record's seed (slip and noise keep theirs): transfer path, fluctuation."""
+    if isinstance(seed, np.random.Generator):
+        return seed.spawn(1)[0]
+    if isinstance(seed, np.random.SeedSequence):
+        return np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, 2)))
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+
+
+@dataclass(frozen=True)
+class FluctuatingCageLaw:
+    """θc(t) = w0·(t + a((t − tm)² − tm²) + Σ εi/Ωi (sin(Ωi t + ψi) − sin ψi)).
+
+    The cage speed is ``w0·(1 + 2a(t − tm) + Σ εi cos(Ωi t + ψi))``; ``fl`` rows are (εi, Ωi, ψi).
+    """
+
+    w0: float
+    a: float
+    tm: float
+    fl: np.ndarray
+
+    def angle(self, t):
+        t = np.asarray(t, dtype=float)
+        th = t + self.a * ((t - self.tm) ** 2 - self.tm**2)
+        for eps, om, ph in self.fl:
+            th = th + eps / om * (np.sin(om * t + ph) - math.sin(ph))
+        return self.w0 * th
+
+    def speed(self, t):
+        t = np.asarray(t, dtype=float)
+        w = 1.0 + 2.0 * self.a * (t - self.tm)
+        for eps, om, ph in self.fl:
+            w = w + eps * np.cos(om * t + ph)
+        return self.w0 * w
+
+    def time(self, theta):
+        """Inverse of :meth:`angle` by Newton's method (the speed stays > 0.5 w0, so it is monotone)."""
+        theta = np.asarray(theta, dtype=float)
+        b = 1.0 - 2.0 * self.a * self.tm
+        c = theta / self.w0
+        t = c / b if self.a == 0.0 else 2.0 * c / (b + np.sqrt(b * b + 4.0 * self.a * c))
+        for _ in range(50):
+            step = (self.angle(t) - theta) / self.speed(t)
+            t = t - step
+            if np.all(np.abs(step) < 1e-15 * np.maximum(1.0, np.abs(t))):
+                break
+        return t
+
+
+def draw_fluctuation(rng, *, rms: float, band_hz, n_components: int = 3) -> np.ndarray:
+    """Rows (εi, Ωi, ψi) with RMS(Σ εi cos(·)) = ``rms`` (equal εi; each cosine has RMS 1/√2)."""
+    if rms <= 0:
+        return np.zeros((0, 3))
+    lo, hi = band_hz
+    f = np.exp(rng.uniform(math.log(lo), math.log(hi), n_components))
+    ph = rng.uniform(0.0, 2.0 * math.pi, n_components)
+    eps = np.full(n_components, rms * math.sqrt(2.0 / n_components))
+    return np.column_stack([eps, 2.0 * math.pi * f, ph])
+
+
+def passage_events(
+    t_entry,
+    t_exit,
+    ball,
+    cross_t,
+    cross_ball,
+    cross_kind,
+    *,
+    h_s: float,
+    defect_angle_rad=0.0,
+    depth_m=0.0,
+    race_radius_m=1.0,
+    ball_radius_m=0.0,
+) -> dict:
+    """Per-passage contact loss, exit impact, bottom contact and count of contact changes.
+
+    Each re-contact is classified by the constraint of :func:`simulator.defect.depth_profile_m`
+    that is active at its instant (the ball-centre angle ψ is interpolated linearly in time between
+    the passage's entry and exit — the speed fluctuation is far too slow to matter over one passage):
+    on the trailing edge it is the exit impact, on the bottom a bottom contact. ``impact`` is the
+    last trailing-edge re-contact, ``bottom`` the first bottom re-contact, ``contact_loss`` the first
+    loss. All times in integration time; ``ball`` is 1-based (paper's j), ``cross_ball`` 0-based.
+    """
+    from simulator.defect import edge_drop_m
+
+    n = len(t_entry)
+    loss = np.full(n, np.nan)
+    impact = np.full(n, np.nan)
+    bottom = np.full(n, np.nan)
+    count = np.zeros(n, dtype=np.int64)
+    kw = {"race_radius_m": race_radius_m, "ball_radius_m": ball_radius_m}
+    for i in range(n):
+        sel = (cross_ball == ball[i] - 1) & (cross_t >= t_entry[i] - h_s) & (cross_t <= t_exit[i] + h_s)
+        tt, kk = cross_t[sel], cross_kind[sel]
+        order = np.argsort(tt, kind="stable")
+        tt, kk = tt[order], kk[order]
+        count[i] = tt.size
+        lost = np.flatnonzero(kk == 0)
+        if lost.size:
+            loss[i] = tt[lost[0]]
+        psi = defect_angle_rad * np.clip((tt - t_entry[i]) / (t_exit[i] - t_entry[i]), 0.0, 1.0)
+        lead = edge_drop_m(psi, **kw)
+        trail = edge_drop_m(defect_angle_rad - psi, **kw)
+        on_trail = (kk == 1) & (trail <= np.minimum(lead, depth_m))
+        on_bottom = (kk == 1) & (depth_m < np.minimum(lead, trail))
+        if on_trail.any():
+            impact[i] = tt[np.flatnonzero(on_trail)[-1]]
+        if on_bottom.any():
+            bottom[i] = tt[np.flatnonzero(on_bottom)[0]]
+    return {"contact_loss": loss, "impact": impact, "bottom_contact": bottom, "n_contact_changes": count}
+
+
+def _json_times(a) -> list:
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, dtype=float)]
+
+
+def integrate(
+    realism,
+    rng,
+    *,
+    params,
+    geometry,
+    ev,
+    law,
+    y0,
+    p,
+    h,
+    n_steps,
+    i_out0,
+    n_int,
+    fs_out,
+    fs_int,
+    defect_angle,
+    t_rec0,
+):
+    """Run the realistic kernel; return the internal-rate signal, yp'' and a label builder.
+
+    Called by :func:`simulator.model.simulate_record` (which owns validation, events and the
+    acquisition chain). The transfer path needs the whole history from rest, so yp'' is kept from
+    t = 0 and filtered before the record's margin is cut out.
+    """
+    from simulator import defect, transfer
+
+    geo = defect.pack_geometry(
+        race_radius_m=0.5 * geometry.outer_race_diameter_m,
+        ball_radius_m=0.5 * geometry.ball_diameter_m,
+        depth_m=params.depth_m,
+        defect_position_rad=params.defect_position_rad,
+        defect_angle_rad=defect_angle,
+        ball_path=realism.ball_path,
+    )
+    path = realism.transfer_path
+    if path is None and realism.n_modes is not None:
+        path = transfer.draw_transfer_path(rng, fs_hz=fs_out, n_modes=int(realism.n_modes))
+    if path is not None:
+        path._check_rate(fs_int)
+    keep_all = path is not None
+    max_cross = 8 * len(ev.t_entry) + 64
+    ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = defect.integrate_profile(
+        y0,
+        p,
+        h,
+        n_steps,
+        0 if keep_all else i_out0,
+        n_steps if keep_all else n_int,
+        ev.ca0,
+        ev.sa0,
+        ev.beta0,
+        ev.ev_t,
+        ev.ev_ball,
+        ev.ev_kind,
+        ev.ev_c,
+        ev.ev_s,
+        geo,
+        np.ascontiguousarray(law.fl, dtype=np.float64),
+        max_cross,
+    )
+    if n_cross > max_cross:
+        raise ParameterError(
+            f"{n_cross} contact changes inside the defect (more than {max_cross}): the ball chatters; "
+            "check depth and load"
+        )
+    if keep_all:
+        signal = path.apply(ypdd, fs_int)[i_out0 : i_out0 + n_int]
+        ypdd = ypdd[i_out0 : i_out0 + n_int]
+    else:
+        signal = ybdd
+    ev_info = passage_events(
+        ev.t_entry,
+        ev.t_exit,
+        ev.ball,
+        cross_t[:n_cross],
+        cross_ball[:n_cross],
+        cross_kind[:n_cross],
+        h_s=h,
+        defect_angle_rad=defect_angle,
+        depth_m=params.depth_m if realism.ball_path else math.inf,
+        race_radius_m=geo[0],
+        ball_radius_m=geo[1] if realism.ball_path else 0.0,
+    )
+    # the healthy approach of a ball at the defect's centre (static equilibrium of the start state)
+    centre = params.defect_position_rad + 0.5 * defect_angle
+    delta0 = (y0[0] - y0[2]) * math.cos(centre) + (y0[1] - y0[3]) * math.sin(centre) - params.clearance_m
+
+    def labels(inside, entries_s, exits_s) -> dict:
+        t_in = ev.t_entry[inside]
+        t_out = ev.t_exit[inside]
+        return {
+            "realistic": realism.to_dict(),
+            "transfer_path": None if path is None else path.to_dict(),
+            "measured_signal": "sensor: transfer path applied to yp''" if path is not None else "yb''",
+            "speed_fluctuation": {
+                "rms": float(realism.speed_fluctuation),
+                "components": [
+                    {"amplitude": float(e), "freq_hz": float(o / (2 * math.pi)), "phase_rad": float(ph)}
+                    for e, o, ph in law.fl
+                ],
+            },
+            "static_approach_at_defect_m": float(delta0),
+            "entry_onset_s": _json_times(entries_s[inside]),
+            "contact_loss_s": _json_times(ev_info["contact_loss"][inside] - t_rec0),
+            "impact_s": _json_times(ev_info["impact"][inside] - t_rec0),
+            "bottom_contact_s": _json_times(ev_info["bottom_contact"][inside] - t_rec0),
+            "reload_s": _json_times(exits_s[inside]),
+            "n_contact_changes": [int(v) for v in ev_info["n_contact_changes"][inside]],
+            "passage_t_ab_s": _json_times(t_out - t_in),
+            "passage_cage_speed_rad_s": _json_times(defect_angle / (t_out - t_in))
+            if defect_angle > 0
+            else [],
+            "event_times_rate_hz": float(fs_int),
+        }
+
+    return signal, ypdd, labels
