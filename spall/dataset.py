@@ -248,8 +248,48 @@ PARAMETERS: dict[str, _Param] = {
             high=1024,
             description="internal integration rate = oversample × fs_hz",
         ),
+        # the realistic path (simulator.realistic); omitted from the fingerprint at their defaults
+        _Param(
+            name="realistic",
+            kind="int",
+            units="1",
+            default=0,
+            low=0,
+            high=1,
+            description="0 = the paper's model; 1 = realistic (finite ball, transfer path, event labels)",
+        ),
+        _Param(
+            name="ball_path",
+            kind="int",
+            units="1",
+            default=1,
+            low=0,
+            high=1,
+            description="realistic only: 1 = finite ball in the spall, 0 = the paper's rectangular depth",
+        ),
+        _Param(
+            name="n_modes",
+            kind="int",
+            units="1",
+            default=3,
+            low=0,
+            high=20,
+            description="realistic only: in-band structural modes of the random transfer path (0 = none)",
+        ),
+        _Param(
+            name="speed_fluctuation",
+            kind="float",
+            units="1",
+            default=0.0,
+            low=0.0,
+            high=0.1,
+            description="realistic path only: RMS relative slow random speed fluctuation (0.2–2 Hz)",
+        ),
     )
 }
+#: parameters added with the realistic path: left out of a recipe's fingerprint while fixed at their
+#: default, so the fingerprints (and resumable datasets) of the older recipes do not change
+_REALISTIC_KEYS = ("realistic", "ball_path", "n_modes", "speed_fluctuation")
 _PARAM_ORDER = tuple(PARAMETERS)
 _DATASET_KEYS = {
     "name": "dataset name (used in the card)",
@@ -428,7 +468,11 @@ class Recipe:
             "master_seed": self.master_seed,
             "seeds_per_cell": self.seeds_per_cell,
             "format": fmt or self.format,
-            "parameters": {n: a.to_json() for n, a in self.axes.items()},
+            "parameters": {
+                n: a.to_json()
+                for n, a in self.axes.items()
+                if not (n in _REALISTIC_KEYS and a.kind == "fixed" and a.values[0] == PARAMETERS[n].default)
+            },
             "bearings": {k: g.to_dict() for k, g in sorted(self.bearings.items())},
         }
 
@@ -637,6 +681,19 @@ def _check_combinations(recipe: Recipe, fmt: str) -> None:
             f"parameters.n_samples × oversample = {n_internal}: more than {MAX_INTERNAL_SAMPLES} internal "
             "samples per record; shorten the record or lower oversample"
         )
+    if extremes("realistic")[1]:
+        sensor_hi = 35000.0  # simulator.transfer.MODE_DEFAULTS["sensor_freq_hz"][1]
+        if internal_lo < 4.0 * sensor_hi:
+            raise RecipeError(
+                f"parameters.realistic = 1: the internal rate {internal_lo:g} Hz (oversample {k_lo} × fs_hz "
+                f"{fs_lo:g}) cannot carry the sensor resonance (up to {sensor_hi:g} Hz, needs >= "
+                f"{4 * sensor_hi:g} Hz); raise oversample"
+            )
+        if extremes("n_modes")[1] > 0 and 0.45 * fs_lo <= 2000.0:
+            raise RecipeError(
+                f"parameters.fs_hz = {fs_lo:g}: no in-band room for structural modes above 2 kHz "
+                "(0.45·fs_hz); raise fs_hz or set n_modes = 0"
+            )
     if fmt == "wav":
         for fs in ax["fs_hz"].values if ax["fs_hz"].kind in ("fixed", "grid", "choice") else (None,):
             if fs is None or not float(fs).is_integer():
@@ -741,7 +798,20 @@ def simulate_kwargs(params: Mapping[str, object], *, seed: int, bearing=None) ->
         "defect_position_rad": math.radians(float(params["defect_position_deg"])),
         "cage_angle0_rad": math.radians(float(params["cage_angle0_deg"])),
         "seed": int(seed),
+        "realism": _realism(params),
     }
+
+
+def _realism(params: Mapping[str, object]):
+    if not int(params.get("realistic", 0)):
+        return None
+    from simulator.realistic import Realism
+
+    return Realism(
+        ball_path=bool(int(params.get("ball_path", 1))),
+        n_modes=int(params.get("n_modes", 3)),
+        speed_fluctuation=float(params.get("speed_fluctuation", 0.0)),
+    )
 
 
 def simulate_kwargs_from_row(row: Mapping[str, str], *, dataset_dir=None) -> dict:
@@ -752,6 +822,9 @@ def simulate_kwargs_from_row(row: Mapping[str, str], *, dataset_dir=None) -> dic
     """
     params = {}
     for name, p in PARAMETERS.items():
+        if name in _REALISTIC_KEYS and name not in row:  # a manifest from before the realistic path
+            params[name] = p.default
+            continue
         raw = row[name]
         params[name] = raw if p.kind == "bearing" else (int(raw) if p.kind == "int" else float(raw))
     bearing = None

@@ -37,6 +37,13 @@ examples:
       resonance inside the band (ringing bursts), float32 WAV and a PNG figure
   spall simulate --width-mm 0.5 --fs 983040 --samples 30000 --oversample 1 --out raw.npz
       the raw model output at 983 kHz (no anti-alias filter)
+  spall simulate --realistic --bearing 6205 --width-mm 2 --rpm 1200 --fs 51200 --samples 51200 \
+      --oversample 8 --modes 3 --speed-fluctuation 0.005 --snr-db 0 --seed 3 --out real.npz
+      realistic path: finite ball in the spall (exit impact at the trailing edge), 3 random in-band
+      modes and a sensor resonance, 0.5 %% RMS slow speed fluctuation; the sidecar adds
+      contact_loss_s, impact_s, reload_s, transfer_path, ... (see simulator.realistic)
+  spall simulate --realistic --ball-path rectangle --no-transfer-path --width-mm 2 --out rect.csv
+      the paper's rectangular defect through the realistic kernel (contact-change labels only)
 
 output: FILE (.csv with header time_s,acceleration_m_s2 | .wav float32 | .npz) and FILE's stem
 .json; with --plot also the stem .png. Existing files are kept unless --force.
@@ -96,6 +103,37 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
         metavar="K",
         help="internal rate = K × --fs, must reach 100 kHz (default 32; 1 = raw model output)",
     )
+    g = p.add_argument_group("realistic path (issue 11; off by default: the paper's model)")
+    g.add_argument(
+        "--realistic",
+        action="store_true",
+        help="finite ball in the spall, structural transfer path, speed fluctuation, event labels",
+    )
+    g.add_argument(
+        "--ball-path",
+        choices=("finite", "rectangle"),
+        default=None,
+        help="depth seen by the ball: finite (ball radius and edges, default) or the paper's rectangle",
+    )
+    g.add_argument(
+        "--modes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="in-band structural modes of the random transfer path, 0-20 (default 3; 0 = sensor only)",
+    )
+    g.add_argument(
+        "--no-transfer-path",
+        action="store_true",
+        help="measure the 5-DOF resonator yb'' as the paper does, not the sensor behind the structure",
+    )
+    g.add_argument(
+        "--speed-fluctuation",
+        type=float,
+        default=None,
+        metavar="F",
+        help="RMS relative slow speed fluctuation, 0-0.1 (0.005 = 0.5 %%; default 0)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed for slip and noise (default 0)")
     p.add_argument("--out", required=True, metavar="FILE", help="output file: .csv, .wav or .npz")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
@@ -112,6 +150,42 @@ def _finite(name: str, value: float, *, positive: bool = False, non_negative: bo
     if non_negative and value < 0:
         raise ParameterError(f"{name} {value:g} must be >= 0")
     return value
+
+
+def _realism(args):
+    """The :class:`simulator.realistic.Realism` of the flags (None without --realistic)."""
+    given = [
+        flag
+        for flag, value in (
+            ("--ball-path", args.ball_path),
+            ("--modes", args.modes),
+            ("--speed-fluctuation", args.speed_fluctuation),
+            ("--no-transfer-path", args.no_transfer_path or None),
+        )
+        if value is not None
+    ]
+    if not args.realistic:
+        if given:
+            raise ParameterError(f"{', '.join(given)} only apply to the realistic path; add --realistic")
+        return None
+    if args.modes is not None and args.no_transfer_path:
+        raise ParameterError("--modes and --no-transfer-path contradict each other; give one")
+    if args.modes is not None and not 0 <= args.modes <= 20:
+        raise ParameterError(f"--modes {args.modes} must be in 0..20")
+    fluct = 0.0 if args.speed_fluctuation is None else _finite("--speed-fluctuation", args.speed_fluctuation)
+    if not 0.0 <= fluct <= 0.1:
+        raise ParameterError(f"--speed-fluctuation {fluct:g} must be in [0, 0.1] (0.005 = 0.5 % RMS)")
+    if not args.no_transfer_path and args.fs * 0.45 <= 2000.0 and (args.modes or 3) > 0:
+        raise ParameterError(
+            f"--fs {args.fs:g}: no room for in-band modes above 2 kHz; raise --fs or use --modes 0"
+        )
+    from simulator.realistic import Realism
+
+    return Realism(
+        ball_path=args.ball_path != "rectangle",
+        n_modes=None if args.no_transfer_path else (3 if args.modes is None else args.modes),
+        speed_fluctuation=fluct,
+    )
 
 
 def run(args) -> int:
@@ -146,6 +220,7 @@ def run(args) -> int:
             f"{args.oversample * args.fs:g} Hz is above the 20 MHz the simulator integrates in reasonable "
             "time; lower --oversample (1 = raw model output at --fs)"
         )
+    realism = _realism(args)
     out = Path(args.out)
     data_path, side_path, _ = check_record_path(out, force=args.force)
     png = out.with_suffix(".png")
@@ -169,6 +244,7 @@ def run(args) -> int:
         load_n=args.load_n,
         depth_m=args.depth_um / 1e6,
         seed=args.seed,
+        realism=realism,
     )
     png_bytes = None
     if args.plot:  # render before writing anything, so a plotting failure leaves no partial output
