@@ -115,12 +115,13 @@ def depth_profile_m(
 def drop_angle_rad(drop_m, *, race_radius_m: float, ball_radius_m: float):
     """Inverse of :func:`edge_drop_m`: the angle past an edge at which the edge allows ``drop_m``.
 
-    From ``ρ² + R² − 2ρR cos ψ = r²`` with ``ρ = R − r + u``: ``cos ψ = (ρ² + R² − r²)/(2ρR)``.
+    From ``ρ² + R² − 2ρR cos ψ = r²`` with ``ρ = R − r + u``: ``1 − cos ψ = u(2r − u)/(2ρR)``, so
+    ``ψ = 2·asin(sqrt(u(2r − u)/(4ρR)))`` (the arccos form loses digits at µm drops).
     """
     R, r = float(race_radius_m), float(ball_radius_m)
-    rho = R - r + np.asarray(drop_m, dtype=float)
-    c = (rho * rho + R * R - r * r) / (2.0 * rho * R)
-    return np.arccos(np.clip(c, -1.0, 1.0))[()]
+    u = np.asarray(drop_m, dtype=float)
+    rho = R - r + u
+    return (2.0 * np.arcsin(np.sqrt(np.clip(u * (2.0 * r - u) / (4.0 * rho * R), 0.0, 1.0))))[()]
 
 
 def pack_geometry(

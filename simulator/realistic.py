@@ -142,6 +142,8 @@ class FluctuatingCageLaw:
         b = 1.0 - 2.0 * self.a * self.tm
         c = theta / self.w0
         t = c / b if self.a == 0.0 else 2.0 * c / (b + np.sqrt(b * b + 4.0 * self.a * c))
+        if len(self.fl) == 0:  # the closed form of simulator.model._CageLaw, bit for bit
+            return t
         for _ in range(50):
             step = (self.angle(t) - theta) / self.speed(t)
             t = t - step
