@@ -83,6 +83,8 @@ def one(bearing, load, depth, width):
         "reload": np.median(rel - e) / t,
         "bottom": np.nanmedian(bot - e) / t if np.isfinite(bot).any() else np.nan,
         "impact_us": np.nanmedian(imp - e) * 1e6 if np.isfinite(imp).any() else np.nan,
+        "lead_us": np.nanmedian(rel - imp) * 1e6 if np.isfinite(imp).any() else np.nan,
+        "lead_pred_us": psi / rec.cage_speed_rad_s * 1e6 if unloads else np.nan,
         "changes": int(np.median(lab["n_contact_changes"])),
     }
 
@@ -93,20 +95,23 @@ def main(argv=None):
     fmt = lambda v, p=3: "—" if not np.isfinite(v) else f"{v:.{p}f}"  # noqa: E731
     print(
         "| bearing | Fr N | h µm | L mm | T µs | δ1 µm | loss/T (pred) | impact/T (pred) | bottom/T "
-        "| reload/T | entry→impact µs | changes |"
+        "| entry→impact µs | exit−impact µs (pred) | changes |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
     for b in BEARINGS:
         for load in LOADS_N:
             for depth in DEPTHS_M:
                 for w in WIDTHS_M:
                     x = one(b, load, depth, w)
+                    assert abs(x["reload"] - 1.0) < 1e-9  # full re-load = geometric exit, by definition
+                    rows.append(x)
                     print(
                         f"| {b} | {load:g} | {x['depth_um']:g} | {x['width_mm']:g} | {x['t_us']:.1f} | "
                         f"{x['delta1_um']:.2f} | {fmt(x['loss'])} ({fmt(x['loss_pred'])}) | "
                         f"{fmt(x['impact'])} ({fmt(x['impact_pred'])}) | {fmt(x['bottom'])} | "
-                        f"{x['reload']:.4f} | "
-                        f"{fmt(x['impact_us'], 1)} | {x['changes']} |"
+                        f"{fmt(x['impact_us'], 1)} | {fmt(x['lead_us'], 1)} ({fmt(x['lead_pred_us'], 1)}) | "
+                        f"{x['changes']} |"
                     )
     return 0
 

@@ -24,11 +24,54 @@ kinematic Δφd/ωc of that passage, = exit − entry at the actual speed) and `
 (sign changes of δj inside the spall; 2 for a clean loss-and-impact, 0 for a ball that never
 unloads, more if it chatters). Contact changes are found at the integration rate.
 
-Measured event instants (noise-free, 491.52 kHz internal rate, 1500 rpm, defect at the load-zone
-centre; ``bench/realistic_events.py``; times relative to the geometric entry, fractions of
-T = Δφd/ωc; "—": the ball never unloads):
+Measured event instants (``bench/realistic_events.py``: noise-free, 491.52 kHz internal rate,
+1500 rpm, defect at the load-zone centre, Table-1 masses and stiffnesses for both bearings, depth
+h = 50 µm; h = 1 mm gives the same rows because the ball does not reach the bottom of spalls this
+narrow). Times from the geometric entry (x = 0), as fractions of the kinematic T = Δφd/ωc; full
+re-load = geometric exit = 1 by definition. δ1 = the approach of the ball's direction in the static
+equilibrium of the bearing *without* that ball (at loss and at re-contact the ball carries no
+force), "pred" = the quasi-static prediction from δ1 (loss at ψ*, impact at Δφd − ψ*, with
+ψ* = :func:`simulator.defect.drop_angle_rad` (δ1)); "—" where the quasi-static ball would not
+unload (the simulated one may, because the shaft lags behind the unloading):
 
-{TABLE}
+| bearing | Fr N | L mm | T µs | δ1 µm | loss/T (pred) | imp/T (pred) | entry→imp µs | exit−imp µs (pred) |
+|---|---|---|---|---|---|---|---|---|
+| 6205 | 50 | 0.5 | 340.2 | 3.39 | 0.266 (0.360) | 0.695 (0.640) | 236.4 | 103.8 (122.4) |
+| 6205 | 50 | 1 | 680.5 | 3.39 | 0.133 (0.180) | 0.797 (0.820) | 542.5 | 137.9 (122.4) |
+| 6205 | 50 | 2 | 1361.3 | 3.39 | 0.067 (0.090) | 0.921 (0.910) | 1253.2 | 108.1 (122.4) |
+| 6205 | 50 | 4 | 2725.0 | 3.38 | 0.033 (0.045) | 0.954 (0.955) | 2600.3 | 124.7 (122.3) |
+| 6205 | 500 | 0.5 | 340.2 | 10.20 | — (—) | — (—) | — | — (—) |
+| 6205 | 500 | 1 | 680.5 | 10.20 | 0.261 (0.312) | 0.648 (0.688) | 441.2 | 239.2 (212.2) |
+| 6205 | 500 | 2 | 1361.3 | 10.19 | 0.131 (0.156) | 0.832 (0.844) | 1133.2 | 228.0 (212.2) |
+| 6205 | 500 | 4 | 2725.0 | 10.17 | 0.065 (0.078) | 0.922 (0.922) | 2511.7 | 213.3 (211.9) |
+| 6205 | 1000 | 0.5 | 340.2 | 15.30 | — (—) | — (—) | — | — (—) |
+| 6205 | 1000 | 1 | 680.5 | 15.30 | 0.342 (0.382) | 0.580 (0.618) | 394.4 | 286.1 (259.8) |
+| 6205 | 1000 | 2 | 1361.3 | 15.29 | 0.170 (0.191) | 0.792 (0.809) | 1078.8 | 282.5 (259.7) |
+| 6205 | 1000 | 4 | 2725.0 | 15.25 | 0.085 (0.095) | 0.901 (0.905) | 2455.6 | 269.4 (259.4) |
+| 6307 | 50 | 0.5 | 235.4 | 4.20 | 0.366 (—) | 0.619 (—) | 145.7 | 89.7 (—) |
+| 6307 | 50 | 1 | 470.8 | 4.20 | 0.183 (0.270) | 0.751 (0.730) | 353.4 | 117.4 (127.2) |
+| 6307 | 50 | 2 | 941.7 | 4.20 | 0.092 (0.135) | 0.849 (0.865) | 799.5 | 142.1 (127.2) |
+| 6307 | 50 | 4 | 1884.1 | 4.19 | 0.046 (0.068) | 0.927 (0.932) | 1746.9 | 137.1 (127.2) |
+| 6307 | 500 | 0.5 | 235.4 | 11.98 | — (—) | — (—) | — | — (—) |
+| 6307 | 500 | 1 | 470.8 | 11.98 | 0.366 (0.456) | 0.574 (0.544) | 270.4 | 200.4 (214.9) |
+| 6307 | 500 | 2 | 941.7 | 11.98 | 0.183 (0.228) | 0.785 (0.772) | 738.9 | 202.8 (214.8) |
+| 6307 | 500 | 4 | 1884.1 | 11.97 | 0.092 (0.114) | 0.897 (0.886) | 1689.8 | 194.2 (214.7) |
+| 6307 | 1000 | 0.5 | 235.4 | 17.81 | — (—) | — (—) | — | — (—) |
+| 6307 | 1000 | 1 | 470.8 | 17.81 | 0.479 (—) | 0.510 (—) | 240.0 | 230.8 (—) |
+| 6307 | 1000 | 2 | 941.7 | 17.80 | 0.239 (0.278) | 0.737 (0.722) | 693.6 | 248.1 (261.8) |
+| 6307 | 1000 | 4 | 1884.1 | 17.79 | 0.120 (0.139) | 0.869 (0.861) | 1636.5 | 247.6 (261.7) |
+
+Reading it: the exit impact comes a nearly size-independent time ψ*/ωc *before* the geometric exit
+(the arc over which the trailing edge lifts the ball back onto the healthy approach), so
+``entry→impact ≈ T − ψ*/ωc`` within ±0.03·T for L ≥ 2 mm (shaft dynamics); ψ* ≈ sqrt(2 r_eff δ1)
+/ sqrt(R(R − r)) grows with the load (≈ Fr^0.25 here): simulated 110–140 µs at 50 N, 195–240 µs at
+500 N, 250–290 µs at 1 kN at 1500 rpm (ψ* = 0.44°–0.93° of cage angle; it is an angle, so the time
+scales with 1/ωc). The contact loss comes 0.09–0.23 ms after the entry onset, earlier than the
+quasi-static ψ* (the shaft cannot follow the unloading at once). A ball bridges spalls narrower than
+sqrt(8 r_eff δ1) (0.6–1.1 mm at 0.5–1 kN) without unloading: no impact (the dynamic ball unloads a
+little below that width, e.g. the 6307 at 1 kN and 1 mm). With h = 10 µm the
+ball never unloads at 1 kN, and at 500 N it lands on the bottom (``bottom_contact_s``) and climbs
+the trailing edge in contact: no exit impact either. At 50 N every row unloads (δ1 = 3.4–4.2 µm).
 """
 
 from __future__ import annotations
