@@ -14,6 +14,9 @@ io
     :func:`write_record` — CSV / WAV / NPZ plus the JSON sidecar, atomically.
 verify
     Kink detector on yb'' (finds A and B in the raw signal; Table 2 reproduction).
+realistic, defect, transfer
+    The optional realistic path (``simulate_record(realism=Realism())``): finite ball in the spall
+    and its compiled kernel, structural transfer path, speed fluctuation, per-passage event labels.
 _integrator
     The compiled (numba, cached) split-step RK4.
 

@@ -174,19 +174,17 @@ def _edge(cp, sp, R, r):
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
-def _depth(cj, sj, geo):
-    """u(ψ) of a ball inside the defect, from its cos/sin (ψ = φj − φd)."""
-    if geo[7] == 0.0:
-        return geo[2]
-    cp = cj * geo[3] + sj * geo[4]  # cos(φj − φd)
-    sp = sj * geo[3] - cj * geo[4]  # sin(φj − φd)
-    ct = geo[5] * cp + geo[6] * sp  # cos(Δφd − ψ)
-    st = geo[6] * cp - geo[5] * sp  # sin(Δφd − ψ)
-    u = geo[2]
-    e1 = _edge(cp, sp, geo[0], geo[1])
+def _depth_t(cj, sj, g):
+    """u(ψ) of a ball inside the defect from its cos/sin (ψ = φj − φd); ``g`` = tuple(geo[:7])."""
+    cp = cj * g[3] + sj * g[4]  # cos(φj − φd)
+    sp = sj * g[3] - cj * g[4]  # sin(φj − φd)
+    ct = g[5] * cp + g[6] * sp  # cos(Δφd − ψ)
+    st = g[6] * cp - g[5] * sp  # sin(Δφd − ψ)
+    u = g[2]
+    e1 = _edge(cp, sp, g[0], g[1])
     if e1 < u:
         u = e1
-    e2 = _edge(ct, st, geo[0], geo[1])
+    e2 = _edge(ct, st, g[0], g[1])
     if e2 < u:
         u = e2
     if u < 0.0:  # round-off at the edges (ψ a hair outside [0, Δφd])
@@ -194,8 +192,32 @@ def _depth(cj, sj, geo):
     return u
 
 
+@numba.njit(cache=True, fastmath=_FASTMATH)
+def _depth(cj, sj, geo):
+    """:func:`_depth_t` from the packed ``geo`` (the rectangle's depth when ``geo[7] == 0``)."""
+    if geo[7] == 0.0:
+        return geo[2]
+    return _depth_t(cj, sj, (geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]))
+
+
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
-def _deriv(y, cth, sth, ca, sa, beta, p, geo, out):
+def _fill_depth(cth, sth, ca, sa, beta, g, dep):
+    """dep[j] = u(ψj) for the balls inside the defect, 0 for the others (finite-ball profile)."""
+    for j in range(ca.shape[0]):
+        if beta[j] != 0.0:
+            dep[j] = _depth_t(cth * ca[j] - sth * sa[j], sth * ca[j] + cth * sa[j], g)
+        else:
+            dep[j] = 0.0
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
+def _deriv(y, cth, sth, ca, sa, dep, p, out):
+    """Eq. 1 with the depth of ball j given as ``dep[j]`` (the rectangle's βj·cd or u(ψj)).
+
+    The structure of :func:`simulator._integrator._deriv`, on purpose: any further code in this
+    loop (a branch on βj, the profile itself) stops LLVM from vectorising it (measured 1.7x
+    slower), so the depths are filled in before each stage (:func:`_fill_depth`).
+    """
     ms = p[0]
     mp = p[1]
     mr = p[2]
@@ -215,9 +237,7 @@ def _deriv(y, cth, sth, ca, sa, beta, p, geo, out):
     for j in range(ca.shape[0]):
         cj = cth * ca[j] - sth * sa[j]
         sj = sth * ca[j] + cth * sa[j]
-        d = dx * cj + dy * sj - c
-        if beta[j] != 0.0:
-            d -= _depth(cj, sj, geo)
+        d = dx * cj + dy * sj - c - dep[j]
         if d > 0.0:
             f = kb * d * math.sqrt(d)
             fx += f * cj
@@ -282,6 +302,10 @@ def integrate_profile(
     tm = p[15]
     c = p[10]
     nb = ca0.shape[0]
+    profile = geo[7] != 0.0
+    cd = geo[2]
+    # scalars in a tuple, not an array: array reads in the force loop stop its vectorisation
+    g = (geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6])
     ca = ca0.copy()
     sa = sa0.copy()
     beta = beta0.copy()
@@ -299,6 +323,13 @@ def integrate_profile(
     cross_kind = np.empty(max_crossings, dtype=np.int64)
     n_cross = 0
     prev = np.empty(nb)
+    dep = beta0 * geo[2]
+    n_in = 0  # balls inside the defect: only then is the profile evaluated
+    for j in range(nb):
+        if beta0[j] != 0.0:
+            n_in += 1
+    fill = profile and n_in > 0
+    t_prev = np.zeros(nb)  # instant of prev (a step end, or the entry instant)
     n_ev = ev_t.shape[0]
     ie = 0
     tol = 1e-9 * h
@@ -331,8 +362,16 @@ def integrate_profile(
                 j = ev_ball[ie]
                 if ev_kind[ie] == 0:
                     beta[j] = 1.0 - beta[j]
+                    dep[j] = beta[j] * cd  # the rectangle's depth (refilled per stage for the profile)
+                    n_in += 1 if beta[j] != 0.0 else -1
+                    fill = profile and n_in > 0
                     if beta[j] != 0.0:
+                        # entry: the approach now (the depth is still 0) starts the sign watch
                         was_in[j] = 1.0
+                        cj = c0 * ca[j] - s0 * sa[j]
+                        sj = s0 * ca[j] + c0 * sa[j]
+                        prev[j] = (y[0] - y[2]) * cj + (y[1] - y[3]) * sj - c
+                        t_prev[j] = ta
                 else:
                     ca[j] = ev_c[ie]
                     sa[j] = ev_s[ie]
@@ -353,7 +392,9 @@ def integrate_profile(
                 th = _cage_angle(tb, w0, a, tm, fl)
                 c1 = math.cos(th)
                 s1 = math.sin(th)
-            _deriv(y, c0, s0, ca, sa, beta, p, geo, k1)
+            if fill:
+                _fill_depth(c0, s0, ca, sa, beta, g, dep)
+            _deriv(y, c0, s0, ca, sa, dep, p, k1)
             if first:
                 k = i - i_out0
                 if 0 <= k < n_out:
@@ -362,13 +403,17 @@ def integrate_profile(
                 first = False
             for q in range(10):
                 yt[q] = y[q] + 0.5 * hs * k1[q]
-            _deriv(yt, cm, sm, ca, sa, beta, p, geo, k2)
+            if fill:
+                _fill_depth(cm, sm, ca, sa, beta, g, dep)
+            _deriv(yt, cm, sm, ca, sa, dep, p, k2)
             for q in range(10):
                 yt[q] = y[q] + 0.5 * hs * k2[q]
-            _deriv(yt, cm, sm, ca, sa, beta, p, geo, k3)
+            _deriv(yt, cm, sm, ca, sa, dep, p, k3)
             for q in range(10):
                 yt[q] = y[q] + hs * k3[q]
-            _deriv(yt, c1, s1, ca, sa, beta, p, geo, k4)
+            if fill:
+                _fill_depth(c1, s1, ca, sa, beta, g, dep)
+            _deriv(yt, c1, s1, ca, sa, dep, p, k4)
             for q in range(10):
                 y[q] += hs / 6.0 * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q])
             c0 = c1
@@ -380,6 +425,8 @@ def integrate_profile(
         dx = y[0] - y[2]
         dy = y[1] - y[3]
         for j in range(nb):
+            if was_in[j] == 0.0 and beta[j] == 0.0:
+                continue
             cj = c0 * ca[j] - s0 * sa[j]
             sj = s0 * ca[j] + c0 * sa[j]
             d = dx * cj + dy * sj - c
@@ -387,10 +434,11 @@ def integrate_profile(
                 d -= _depth(cj, sj, geo)
             if was_in[j] != 0.0 and (d > 0.0) != (prev[j] > 0.0):
                 if n_cross < max_crossings:
-                    cross_t[n_cross] = i * h + h * prev[j] / (prev[j] - d)
+                    cross_t[n_cross] = t_prev[j] + (t1 - t_prev[j]) * prev[j] / (prev[j] - d)
                     cross_ball[n_cross] = j
                     cross_kind[n_cross] = 0 if d <= 0.0 else 1
                 n_cross += 1
             prev[j] = d
+            t_prev[j] = t1
             was_in[j] = beta[j]
     return ybdd, ypdd, y, cross_t, cross_ball, cross_kind, n_cross
