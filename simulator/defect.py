@@ -164,6 +164,15 @@ def _cage_angle(t, w0, a, tm, fl):
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
+def _rotate(c, s, d):
+    """cos/sin of (θ + d) from those of θ, for a small increment d (|d| < ~1e-2 rad)."""
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0))
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
 def _edge(cp, sp, R, r):
     """e(ψ) from cos ψ, sin ψ (see :func:`edge_drop_m`); a large number when out of reach."""
     under = r * r - R * R * sp * sp
@@ -349,11 +358,37 @@ def integrate_profile(
     sh = math.sin(0.5 * w0 * h)
     cf = math.cos(w0 * h)
     sf = math.sin(w0 * h)
+    # varying speed (drift, fluctuation): an unsplit step rotates cos/sin of the cage angle by the
+    # exact angle increments (short Taylor series of a ~1e-4 rad increment: exact to 1e-20), and the
+    # fluctuation's sinusoids advance by rotation too; re-anchored exactly every 256 steps and after
+    # every split step. Saves ~10 transcendental calls per step.
+    nfl = fl.shape[0]
+    amp = np.empty(nfl)
+    rc = np.empty(nfl)
+    rs = np.empty(nfl)
+    fcos = np.empty(nfl)
+    fsin = np.empty(nfl)
+    sin_ph = 0.0
+    for q in range(nfl):
+        amp[q] = fl[q, 0] / fl[q, 1]
+        rc[q] = math.cos(0.5 * fl[q, 1] * h)
+        rs[q] = math.sin(0.5 * fl[q, 1] * h)
+        sin_ph += amp[q] * math.sin(fl[q, 2])
+    th0 = th
+    resync = True
     for i in range(n_steps):
         if uniform and (i & 255) == 0:
             th = _cage_angle(i * h, w0, a, tm, fl)
             c0 = math.cos(th)
             s0 = math.sin(th)
+        elif not uniform and (resync or (i & 255) == 0):
+            th0 = _cage_angle(i * h, w0, a, tm, fl)
+            c0 = math.cos(th0)
+            s0 = math.sin(th0)
+            for q in range(nfl):
+                fcos[q] = math.cos(fl[q, 1] * i * h + fl[q, 2])
+                fsin[q] = math.sin(fl[q, 1] * i * h + fl[q, 2])
+            resync = False
         t1 = (i + 1) * h
         ta = i * h
         first = True
@@ -385,6 +420,22 @@ def integrate_profile(
                 sm = s0 * ch + c0 * sh
                 c1 = c0 * cf - s0 * sf
                 s1 = s0 * cf + c0 * sf
+            elif first and tb == t1:  # unsplit step at varying speed
+                sum_m = 0.0
+                sum_1 = 0.0
+                for q in range(nfl):
+                    cq = fcos[q] * rc[q] - fsin[q] * rs[q]
+                    sq = fsin[q] * rc[q] + fcos[q] * rs[q]
+                    sum_m += amp[q] * sq
+                    fcos[q] = cq * rc[q] - sq * rs[q]
+                    fsin[q] = sq * rc[q] + cq * rs[q]
+                    sum_1 += amp[q] * fsin[q]
+                tmid = ta + 0.5 * h
+                thm = w0 * (tmid + a * ((tmid - tm) * (tmid - tm) - tm * tm) + sum_m - sin_ph)
+                th1 = w0 * (t1 + a * ((t1 - tm) * (t1 - tm) - tm * tm) + sum_1 - sin_ph)
+                cm, sm = _rotate(c0, s0, thm - th0)
+                c1, s1 = _rotate(cm, sm, th1 - thm)
+                th0 = th1
             else:
                 th = _cage_angle(ta + 0.5 * hs, w0, a, tm, fl)
                 cm = math.cos(th)
@@ -392,6 +443,7 @@ def integrate_profile(
                 th = _cage_angle(tb, w0, a, tm, fl)
                 c1 = math.cos(th)
                 s1 = math.sin(th)
+                resync = True
             if fill:
                 _fill_depth(c0, s0, ca, sa, beta, g, dep)
             _deriv(y, c0, s0, ca, sa, dep, p, k1)

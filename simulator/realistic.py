@@ -190,7 +190,9 @@ class FluctuatingCageLaw:
         for _ in range(50):
             step = (self.angle(t) - theta) / self.speed(t)
             t = t - step
-            if np.all(np.abs(step) < 1e-15 * np.maximum(1.0, np.abs(t))):
+            # quadratic convergence; 1e-13 s is far below the kernel's event tolerance (1e-9 steps)
+            # and above the rounding of angle(t) (~1e-16·θ/w0), so the loop always ends
+            if np.all(np.abs(step) < 1e-13):
                 break
         return t
 
