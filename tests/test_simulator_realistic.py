@@ -97,6 +97,15 @@ def test_rectangle_through_the_realistic_kernel_reproduces_the_paper_model():
     assert set(lab["n_contact_changes"]) == {2}
 
 
+def test_varying_speed_rotation_path_reproduces_the_paper_kernel_with_drift():
+    # with speed drift the paper's kernel evaluates the cage angle exactly at every stage; the
+    # realistic kernel rotates it by exact increments (its fast path for drift and fluctuation)
+    kw = {"n_samples": 4096, "slip": 0.01, "speed_drift": 0.2, "seed": 2}
+    base = simulate_record(2e-3, **kw)
+    rect = simulate_record(2e-3, **kw, realism=Realism(ball_path=False, n_modes=None))
+    np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
+
+
 def test_default_sidecar_has_no_realistic_keys():
     lab = simulate_record(2e-3, n_samples=512).to_sidecar()
     assert "impact_s" not in lab and "transfer_path" not in lab and "realistic" not in lab
