@@ -25,10 +25,11 @@ import numpy as np
 
 from simulator import simulate_record
 from simulator._integrator import static_equilibrium
-from simulator.bearing import get_bearing, width_to_angle
 from simulator.defect import depth_profile_m, drop_angle_rad
 from simulator.params import ModelParameters
 from simulator.realistic import Realism
+from spall_core.bearing import get_bearing, width_to_angle
+from spall_io.sidecar import sidecar_labels
 
 BEARINGS = ("6205", "6307")
 LOADS_N = (50.0, 500.0, 1000.0)
@@ -57,7 +58,7 @@ def one(bearing, load, depth, width):
         oversample=32,
         realism=Realism(n_modes=None),
     )
-    lab = rec.to_sidecar()
+    lab = sidecar_labels(rec)
     t = rec.t_ab_s
     e = np.array(lab["entry_onset_s"], dtype=float)
     f = lambda k: np.array([np.nan if v is None else v for v in lab[k]], dtype=float)  # noqa: E731

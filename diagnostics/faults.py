@@ -1,7 +1,7 @@
 """Fault identification from the squared-envelope spectrum (SES).
 
 Each candidate fault type predicts a comb of lines ``h·f`` (BPFO, BPFI, 2·BSF, FTF from
-:meth:`simulator.bearing.BearingGeometry.fault_frequencies_hz`). Its evidence is the prominence of
+:meth:`spall_core.bearing.BearingGeometry.fault_frequencies_hz`). Its evidence is the prominence of
 those lines over the local SES background, turned into a probability under the noise-only
 hypothesis and combined over harmonics (Randall & Antoni, MSSP 25 (2011) 485–520, Sec. 3.4 and 5;
 the decision statistic below is ours and documented in :func:`harmonic_evidence`).
@@ -25,7 +25,7 @@ import scipy.fft as sfft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.envelope import squared_envelope
 from diagnostics.filters import bandpass
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = [
     "FAULT_TYPES",
@@ -294,6 +294,9 @@ class FaultIdentification:
     resolution_hz : float
         Record resolution fs/N.
     n_harmonics, slip_tolerance : as given.
+    ses_frequencies_hz, ses : ndarray or None
+        The squared-envelope spectrum this identification analysed (Hann window, zero-padded, scaled to
+        line amplitude; read-only), so figures and reports show what was decided on.
     """
 
     fault_type: str
@@ -310,6 +313,8 @@ class FaultIdentification:
     resolution_hz: float
     n_harmonics: int
     slip_tolerance: float
+    ses_frequencies_hz: np.ndarray | None = field(default=None, repr=False, compare=False)
+    ses: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {
@@ -328,6 +333,11 @@ class FaultIdentification:
             "n_harmonics": self.n_harmonics,
             "slip_tolerance": self.slip_tolerance,
         }
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _refine_peak(spec, k):
@@ -507,6 +517,8 @@ def identify_fault(
         "resolution_hz": native_df,
         "n_harmonics": n_h,
         "slip_tolerance": tol,
+        "ses_frequencies_hz": _readonly(np.arange(ses.size) * df),
+        "ses": _readonly(ses.copy()),
     }
     if scores[best] <= threshold_score:
         log.info(

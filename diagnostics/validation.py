@@ -3,16 +3,16 @@
 Each check is a small function that either returns (a value, a mask, a note) or raises one of the
 toolkit's errors with the value, the limit and the fix. :func:`validate_record` runs them in order
 and returns a :class:`ValidationResult` whose ``notes`` and ``warnings`` the pipeline carries into
-the report; :func:`validate_recording` does the same for a :class:`diagnostics.io.Recording`.
+the report; :func:`validate_recording` does the same for a :class:`spall_io.reading.Recording`.
 
 Fatal (raise)
     non-finite samples, a single sample, a constant record, samples beyond what float64 analysis
-    supports (``|x| > 1e50``, :data:`MAX_ABS_VALUE`) (:class:`~spall.errors.SignalError`);
+    supports (``|x| > 1e50``, :data:`MAX_ABS_VALUE`) (:class:`~spall_core.errors.SignalError`);
     fewer than 3 periods of the fault frequency (``SignalError``); missing, zero or negative shaft
     speed, a fault frequency above Nyquist, a rate that cannot hold the fault band, an unknown or
-    impossible bearing (:class:`~spall.errors.ParameterError`).
+    impossible bearing (:class:`~spall_core.errors.ParameterError`).
 Noted (carried to the report)
-    flat tops at the converter limit (also a :class:`~spall.errors.ClippingWarning`; A/B timing next
+    flat tops at the converter limit (also a :class:`~spall_core.errors.ClippingWarning`; A/B timing next
     to clipped samples is unreliable, :func:`clipped_mask` marks them), a large DC offset or a drift
     (removed), integer counts without a scale (timing still works, amplitudes are in counts), other
     fault lines above Nyquist.
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simulator.bearing import BearingGeometry, get_bearing
-from spall.errors import ClippingWarning, InputFileError, ParameterError, SignalError
+from spall_core.bearing import BearingGeometry, get_bearing
+from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
 
 __all__ = [
     "FAULT_LABELS",
@@ -147,7 +147,7 @@ def check_duration(n_samples: int, fs_hz: float, *, fault_frequency_hz: float, n
 def check_fs(fs_hz) -> float:
     """Return the sampling rate as float; raise :class:`ParameterError` unless it is positive and finite."""
     if fs_hz is None:
-        raise ParameterError("no sampling rate: pass --fs HZ")
+        raise ParameterError("no sampling rate: pass fs_hz=HZ")
     try:
         fs = float(fs_hz)
     except (TypeError, ValueError):
@@ -160,7 +160,7 @@ def check_fs(fs_hz) -> float:
 def check_speed(shaft_speed_hz) -> float:
     """Return the shaft speed (Hz); raise :class:`ParameterError` when it is missing, zero or negative."""
     if shaft_speed_hz is None:
-        raise ParameterError("no shaft speed: the file does not state it; pass --rpm RPM or --shaft-hz HZ")
+        raise ParameterError("no shaft speed: the file does not state it; pass shaft_speed_hz=HZ")
     try:
         v = float(shaft_speed_hz)
     except (TypeError, ValueError):
@@ -169,7 +169,7 @@ def check_speed(shaft_speed_hz) -> float:
         raise ParameterError(f"shaft_speed_hz={shaft_speed_hz!r} must be finite")
     if v <= 0:
         raise ParameterError(f"shaft speed {v:g} Hz must be > 0 (a stopped or reversed shaft gives no "
-                             "fault frequency); pass --rpm RPM or --shaft-hz HZ")
+                             "fault frequency); pass shaft_speed_hz=HZ")
     return v
 
 
@@ -181,7 +181,7 @@ def check_bearing(bearing) -> BearingGeometry:
     that names the bearing.
     """
     if bearing is None:
-        raise ParameterError("no bearing: pass --bearing 6307|6205|mfpt|PATH.json")
+        raise ParameterError("no bearing: pass bearing=6307|6205|mfpt|PATH.json")
     if isinstance(bearing, BearingGeometry):
         return bearing
     if isinstance(bearing, dict):
@@ -216,7 +216,7 @@ def check_nyquist(fs_hz: float, fault_frequencies_hz: dict[str, float], *,
     if f >= nyq:
         raise ParameterError(
             f"{FAULT_LABELS.get(fault, fault)} = {f:.4g} Hz is at or above Nyquist fs/2 = {nyq:.4g} Hz: "
-            "the shaft speed is too high for this rate (rpm given as Hz?) — check --rpm/--shaft-hz and --fs")
+            "the shaft speed is too high for this rate (rpm given as Hz?) — check shaft_speed_hz and fs_hz")
     return tuple(
         f"{FAULT_LABELS.get(k, k)} = {v:.4g} Hz is above Nyquist ({nyq:.4g} Hz): "
         f"{k.replace('_', ' ')} faults cannot be identified in this record"
@@ -546,7 +546,7 @@ def validate_record(
 
 def validate_recording(recording, *, shaft_speed_hz: float | None = None, bearing=None,
                        **kwargs) -> ValidationResult:
-    """:func:`validate_record` on a :class:`diagnostics.io.Recording`.
+    """:func:`validate_record` on a :class:`spall_io.reading.Recording`.
 
     ``shaft_speed_hz``/``bearing`` override the recording's; ``scale_known`` defaults to the
     recording's (so integer counts without a scale are noted). Other keywords go to

@@ -9,7 +9,7 @@ the leading edge, the trailing edge or the bottom of the spall, whichever comes 
 Geometry (exact, in the plane of the bearing)
 ---------------------------------------------
 Outer raceway radius ``R = D/2`` (D = Dp + Db,
-:attr:`~simulator.bearing.BearingGeometry.outer_race_diameter_m`), ball radius ``r = Db/2``. On the
+:attr:`~spall_core.bearing.BearingGeometry.outer_race_diameter_m`), ball radius ``r = Db/2``. On the
 healthy raceway the ball centre is at radius ``R − r``. The spall's
 edges are the raceway points at angles φd and φd + Δφd (chord ``L = 2R·sin(Δφd/2) = D·sin(Δφd/2)``,
 Eq. 11); its bottom is the arc of radius ``R + h``. The model's depth term is the outward radial

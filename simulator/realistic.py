@@ -81,7 +81,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["FluctuatingCageLaw", "Realism", "passage_events", "realism_generator"]
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal as sps
 
-from spall.errors import ParameterError
+from spall_core.errors import ParameterError
 
 __all__ = ["MODE_DEFAULTS", "Mode", "TransferPath", "draw_transfer_path"]
 

@@ -33,7 +33,8 @@ def test_json_keys_and_outer_race():
     assert out["fault_type"] == "outer_race"
     assert out["fault_frequency_hz"] == pytest.approx(_sim(2.0).bpfo_hz, rel=2e-3)
     assert out["n_passages"] == len(out["passages"])
-    assert "events" in d.stages and "band" in d.stages and "validation" in d.stages
+    assert {"validation", "prewhitened", "band", "fault", "events", "width"} <= set(d.stages.ran())
+    assert d.stages.fault.ses.size == d.stages.fault.ses_frequencies_hz.size > 0
 
 
 def test_small_spall_within_15_percent_and_interval_contains_truth():
@@ -97,7 +98,9 @@ def test_no_confident_wrong_width_where_the_evidence_is_weak(width_mm, snr_db, r
 def test_below_two_samples_is_reported_as_below_resolution():
     d = _diag(0.25)  # T_AB = 1.8 samples at 15,360 Hz
     assert not d.resolvable and d.width_mm is None
-    assert d.verdict.startswith("below resolution: L <")
+    assert d.verdict_code == "below_resolution" and d.width_upper_bound_mm is not None
+    assert "below_resolution" in {r.code for r in d.reasons}
+    assert "below_resolution" in [r["code"] for r in d.to_dict()["reasons"]]
     assert d.min_resolvable_width_mm == pytest.approx(0.2766, rel=0.01)  # 2 samples at 1500 rpm
 
 
@@ -108,12 +111,12 @@ def test_optional_conditioning_runs_and_is_kept(cfg):
     rec = _sim(2.0)
     d = DiagnosisPipeline(DiagnosisConfig(**cfg)).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0,
                                                      bearing="6307", warn=False)
-    assert ("med" if "deconvolution" in cfg else "denoised") in d.stages
+    assert ("med" if "deconvolution" in cfg else "denoised") in d.stages.ran()
     assert d.fault_type == "outer_race"
 
 
 def test_unknown_deconvolution_is_a_parameter_error():
-    from spall.errors import ParameterError
+    from spall_core.errors import ParameterError
 
     with pytest.raises(ParameterError, match="deconvolution='wiener'; choose None or 'med'"):
         DiagnosisConfig(deconvolution="wiener")

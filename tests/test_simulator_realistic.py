@@ -13,12 +13,13 @@ from hypothesis import strategies as st
 
 from simulator import simulate_record
 from simulator._integrator import static_equilibrium
-from simulator.bearing import get_bearing, width_to_angle
 from simulator.defect import _depth, depth_profile_m, drop_angle_rad, edge_drop_m, pack_geometry
 from simulator.params import ModelParameters
 from simulator.realistic import FluctuatingCageLaw, Realism, draw_fluctuation
 from simulator.transfer import Mode, TransferPath, draw_transfer_path
-from spall.errors import ParameterError
+from spall_core.bearing import get_bearing, width_to_angle
+from spall_core.errors import ParameterError
+from spall_io.sidecar import sidecar_labels
 
 G6307 = get_bearing("6307")
 R6307 = G6307.outer_race_diameter_m / 2  # 35.75 mm
@@ -90,7 +91,7 @@ def test_rectangle_through_the_realistic_kernel_reproduces_the_paper_model():
     )
     np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
     np.testing.assert_array_equal(rect.entries_s, base.entries_s)
-    lab = rect.to_sidecar()
+    lab = sidecar_labels(rect)
     # the rectangle's ball re-contacts at the exit instant (within one integration step)
     imp = np.array(lab["impact_s"], dtype=float)
     assert np.all(np.abs(imp - np.array(lab["reload_s"])) <= 1.0 / lab["internal_rate_hz"])
@@ -107,7 +108,7 @@ def test_varying_speed_rotation_path_reproduces_the_paper_kernel_with_drift():
 
 
 def test_default_sidecar_has_no_realistic_keys():
-    lab = simulate_record(2e-3, n_samples=512).to_sidecar()
+    lab = sidecar_labels(simulate_record(2e-3, n_samples=512))
     assert "impact_s" not in lab and "transfer_path" not in lab and "realistic" not in lab
 
 
@@ -128,7 +129,7 @@ def test_exit_impact_comes_where_the_trailing_edge_meets_the_quasi_static_approa
     g = get_bearing(bearing)
     params = ModelParameters(load_n=load, depth_m=50e-6)
     rec = simulate_record(width, bearing=g, params=params, n_samples=2048, realism=Realism(n_modes=None))
-    lab = rec.to_sidecar()
+    lab = sidecar_labels(rec)
     dphi = rec.defect_angle_rad
     kw = {"race_radius_m": g.outer_race_diameter_m / 2, "ball_radius_m": g.ball_diameter_m / 2}
     d1 = _approach_without_ball(params, g, params.defect_position_rad + dphi / 2)
@@ -149,7 +150,7 @@ def test_exit_impact_comes_where_the_trailing_edge_meets_the_quasi_static_approa
 def test_shallow_spall_under_load_never_unloads():
     # h = 10 µm below the ~18 µm approach of the 6307 at 1 kN: a dip of the force, no impact at all
     rec = simulate_record(2e-3, depth_m=10e-6, n_samples=1024, realism=Realism(n_modes=None))
-    lab = rec.to_sidecar()
+    lab = sidecar_labels(rec)
     assert set(lab["n_contact_changes"]) == {0}
     assert all(v is None for v in lab["impact_s"] + lab["contact_loss_s"])
 
@@ -183,9 +184,9 @@ def test_transfer_path_filter_matches_its_frequency_response():
 
 def test_transfer_path_draws_follow_the_seed_and_are_in_the_labels():
     kw = {"n_samples": 4096, "fs_hz": 25600.0, "oversample": 8, "bearing": "6205"}
-    a = simulate_record(2e-3, seed=1, realism=Realism(n_modes=3), **kw).to_sidecar()
-    b = simulate_record(2e-3, seed=1, realism=Realism(n_modes=3), **kw).to_sidecar()
-    c = simulate_record(2e-3, seed=2, realism=Realism(n_modes=3), **kw).to_sidecar()
+    a = sidecar_labels(simulate_record(2e-3, seed=1, realism=Realism(n_modes=3), **kw))
+    b = sidecar_labels(simulate_record(2e-3, seed=1, realism=Realism(n_modes=3), **kw))
+    c = sidecar_labels(simulate_record(2e-3, seed=2, realism=Realism(n_modes=3), **kw))
     assert a["transfer_path"] == b["transfer_path"] != c["transfer_path"]
     assert len(a["transfer_path"]["modes"]) == 3
     assert all(m["freq_hz"] <= 0.45 * 25600 for m in a["transfer_path"]["modes"])
@@ -222,7 +223,7 @@ def test_labels_are_present_consistent_and_follow_the_actual_speed():
         2e-3, bearing="6205", shaft_speed_hz=20.0, fs_hz=51200.0, n_samples=51200, oversample=8, slip=0.01,
         snr_db=5.0, seed=9, realism=Realism(n_modes=3, speed_fluctuation=0.01),
     )  # fmt: skip
-    lab = json.loads(json.dumps(rec.to_sidecar(), allow_nan=False))
+    lab = json.loads(json.dumps(sidecar_labels(rec), allow_nan=False))
     n = lab["n_passages"]
     keys = ("entry_onset_s", "contact_loss_s", "impact_s", "bottom_contact_s", "reload_s",
             "n_contact_changes", "passage_t_ab_s", "passage_cage_speed_rad_s")  # fmt: skip

@@ -8,7 +8,8 @@ import logging
 import sys
 from pathlib import Path
 
-from spall.errors import OutputError, SpallError
+from spall.cli._flags import to_flags
+from spall_core.errors import OutputError, SpallError
 
 logger = logging.getLogger(__name__)
 
@@ -57,7 +58,7 @@ def _outputs(out_dir: Path, stem: str) -> dict[str, Path]:
 
 
 def _one(path, args, pipeline):
-    from diagnostics.io import load_recording
+    from spall_io.reading import load_recording
 
     shaft = (
         args.shaft_hz
@@ -76,7 +77,7 @@ def _one(path, args, pipeline):
         bearing=args.bearing,
     )
     for line in rec.info:
-        logger.info("%s: %s", path, line)
+        logger.info("%s: %s", path, to_flags(line))
     if rec.shaft_speed_hz is None:
         raise SpallError(f"{path}: no shaft speed in the file; give --rpm or --shaft-hz")
     if rec.bearing is None:
@@ -93,8 +94,8 @@ def _one(path, args, pipeline):
 
 def _write(diag, rec, out_dir: Path, *, force: bool):
     """Write the JSON and the figures of one file as a set: all of them, or none."""
-    from spall import fileio
     from spall.plots.diagnosis import render_figures
+    from spall_io import fileio
 
     stem = Path(diag.file).stem
     outs = _outputs(out_dir, stem)
@@ -131,7 +132,7 @@ def run(args) -> int:
         except SpallError as exc:
             if args.debug:
                 raise
-            msg = str(exc)
+            msg = to_flags(str(exc))
             print(
                 f"spall diagnose: error: {msg}"
                 if str(path) in msg

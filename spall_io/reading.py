@@ -9,17 +9,17 @@ Rules
 -----
 * A value the file states (WAV header rate, time column, CWRU ``X###RPM``, MFPT ``sr``/``rate``,
   a CWRU npz file name, a spall sidecar) is used when the caller gives none; a given value that
-  differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall.errors.InputFileError`
+  differs from it by more than 1 % (:data:`AGREEMENT_RTOL`) is an :class:`~spall_core.errors.InputFileError`
   naming both values.
-* No rate anywhere is an error telling the user to pass ``--fs``. A missing shaft speed is not an
+* No rate anywhere is an error telling the caller to pass ``fs_hz``. A missing shaft speed is not an
   error here (``shaft_speed_hz=None``); :mod:`diagnostics.validation` decides whether the analysis
   needs it.
 * Channel and column indices are 0-based (``column=-1`` is the last column).
 * Size limits: files above :data:`MAX_FILE_BYTES` (1 GiB) and records above :data:`MAX_SAMPLES`
   (2**27 samples, 1 GiB as float64) are refused before anything large is read; CSV text is parsed
   in chunks, so memory stays near the size of the output array.
-* Only :class:`~spall.errors.InputFileError`, :class:`~spall.errors.SignalError` and
-  :class:`~spall.errors.ParameterError` leave this module.
+* Only :class:`~spall_core.errors.InputFileError`, :class:`~spall_core.errors.SignalError` and
+  :class:`~spall_core.errors.ParameterError` leave this module.
 
 File layouts
 ------------
@@ -41,7 +41,7 @@ NPZ
     ``acceleration_m_s2`` (simulator). Scalars ``fs_hz``/``fs``/``sr`` give the rate. CWRU names
     ``<rpm>_<label>_DE12.npz`` / ``_DE48`` give the nominal speed and 12/48 kHz; ``<rpm>_Normal.npz``
     is CWRU's 48 kHz baseline.
-Sidecar JSON (``schema_version``; see the simulator's ``to_sidecar``)
+Sidecar JSON (``schema_version``; schema in :mod:`spall_io.sidecar`)
     Beside a data file with the same stem, or passed itself (it names its data file): fs, shaft
     speed, bearing geometry, units and the truth labels are taken from it.
 """
@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import codecs
 import itertools
-import json
 import logging
 import math
 import os
@@ -62,8 +61,9 @@ from pathlib import Path
 
 import numpy as np
 
-from simulator.bearing import BearingGeometry, get_bearing
-from spall.errors import InputFileError, ParameterError, SignalError, SpallError
+from spall_core.bearing import BearingGeometry, get_bearing
+from spall_core.errors import InputFileError, ParameterError, SignalError, SpallError
+from spall_io.sidecar import parse_sidecar, sidecar_column, sidecar_data_path, sidecar_number
 
 __all__ = [
     "AGREEMENT_RTOL",
@@ -260,7 +260,7 @@ def load_recording(
     fmt = _format_of(path)
     if fmt == "sidecar":
         sidecar, sidecar_path = _read_sidecar(path, required=True, max_bytes=max_bytes), path
-        path = _sidecar_data_path(path, sidecar)
+        path = sidecar_data_path(path, sidecar)
         fmt = _format_of(path)
         if fmt == "sidecar":
             raise InputFileError("a sidecar's signal file must be a data file, not another .json", path=path)
@@ -273,7 +273,7 @@ def load_recording(
             if sidecar is None:
                 sidecar_info.append(f"{beside.name} beside the data is not a spall sidecar; ignored")
     if sidecar is not None and column is None and channel is None:
-        column = _sidecar_column(sidecar, fmt)
+        column = sidecar_column(sidecar, fmt)
 
     reader = {"csv": _read_csv, "wav": _read_wav, "mat": _read_mat, "npz": _read_npz}[fmt]
     try:
@@ -300,8 +300,8 @@ def _check_positive(name, value):
     except (TypeError, ValueError):
         raise ParameterError(f"{name}={value!r} must be a positive number") from None
     if not (math.isfinite(v) and v > 0):
-        fix = {"fs_hz": "the sampling rate (--fs HZ)",
-               "shaft_speed_hz": "the running shaft's speed (--rpm RPM or --shaft-hz HZ); a stopped or "
+        fix = {"fs_hz": "the sampling rate (fs_hz=HZ)",
+               "shaft_speed_hz": "the running shaft's speed (shaft_speed_hz=HZ); a stopped or "
                                  "reversed shaft gives no fault frequency"}.get(name, "a positive value")
         raise ParameterError(f"{name}={value!r} must be a positive finite number: give {fix}")
     return v
@@ -362,7 +362,7 @@ def _as_vector(arr, *, name, channel, path, what="array"):
     n_ch = a.shape[axis]
     if channel is None:
         raise InputFileError(f"{what} {name!r} has {n_ch} channels (shape {a.shape}); pass "
-                             f"--channel 0..{n_ch - 1}", path=path)
+                             f"channel=0..{n_ch - 1}", path=path)
     if not -n_ch <= channel < n_ch:
         raise ParameterError(f"channel={channel} out of range: {what} {name!r} has {n_ch} channels "
                              f"(0..{n_ch - 1})")
@@ -408,7 +408,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
     for v, src in file_fs:
         if not (math.isfinite(v) and v > 0):
             raise InputFileError(f"the file states an impossible sampling rate {v!r} Hz ({src}); "
-                                 "pass --fs to override after fixing the file", path=path)
+                                 "pass fs_hz to override after fixing the file", path=path)
     for (v1, s1), (v2, s2) in itertools.pairwise(file_fs):
         if not _agree(v1, v2):
             raise InputFileError(f"the file's rates disagree: {v1:g} Hz ({s1}) vs {v2:g} Hz ({s2})",
@@ -418,7 +418,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
             if not _agree(fs_hz, v):
                 raise InputFileError(
                     f"given fs {fs_hz:g} Hz disagrees with {v:g} Hz from {src} by "
-                    f"{abs(fs_hz - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop --fs or fix it", path=path)
+                    f"{abs(fs_hz - v) / v:.1%} (> {AGREEMENT_RTOL:.0%}); drop fs_hz or fix it", path=path)
         fs, fs_source = fs_hz, "given"
         extra = f" (file: {file_fs[0][0]:g} Hz from {file_fs[0][1]}, agrees)" if file_fs else ""
         info.append(f"fs = {fs:g} Hz as given{extra}")
@@ -426,7 +426,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
         fs, fs_source = file_fs[0]
         info.append(f"fs = {fs:g} Hz from {fs_source}")
     else:
-        raise InputFileError("the file does not state its sampling rate; pass --fs HZ (fs_hz=...)",
+        raise InputFileError("the file does not state its sampling rate; pass fs_hz=HZ",
                              path=path)
 
     # shaft speed: a non-positive file value is dropped (with a note), not fatal
@@ -444,7 +444,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
                 raise InputFileError(
                     f"given shaft speed {shaft_speed_hz:g} Hz ({shaft_speed_hz * 60:g} rpm) disagrees with "
                     f"{v:g} Hz ({v * 60:g} rpm) from {src} by {abs(shaft_speed_hz - v) / v:.1%} "
-                    f"(> {AGREEMENT_RTOL:.0%}); drop --rpm/--shaft-hz or fix it", path=path)
+                    f"(> {AGREEMENT_RTOL:.0%}); drop shaft_speed_hz or fix it", path=path)
         speed, speed_source = shaft_speed_hz, "given"
         info.append(f"shaft speed = {speed:g} Hz ({speed * 60:g} rpm) as given")
     elif file_speed:
@@ -452,7 +452,7 @@ def _finish(raw: _Raw, path: Path, *, fs_hz, shaft_speed_hz, user_bearing, truth
         info.append(f"shaft speed = {speed:g} Hz ({speed * 60:g} rpm) from {speed_source}")
     else:
         speed, speed_source = None, None
-        info.append("shaft speed not stated by the file; pass --rpm or --shaft-hz")
+        info.append("shaft speed not stated by the file; pass shaft_speed_hz=HZ")
 
     # bearing
     if user_bearing is not None:
@@ -495,60 +495,19 @@ def _read_sidecar(path: Path, *, required: bool, max_bytes: int):
     """The sidecar mapping, or None (only when not ``required``) if ``path`` is not a sidecar."""
     _check_file(path, max_bytes=min(max_bytes, 64 << 20))
     try:
-        text = path.read_bytes().decode("utf-8-sig")
-        data = json.loads(text)
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        if not required:
-            return None
-        msg = exc.__class__.__name__ if isinstance(exc, RecursionError) else str(exc)
-        raise InputFileError(f"not a readable JSON sidecar ({msg})", path=path) from None
+        raw = path.read_bytes()
     except OSError as exc:
         raise InputFileError(f"cannot read ({exc.strerror or exc})", path=path) from None
-    if not isinstance(data, dict) or "schema_version" not in data:
-        if not required:
-            return None
-        raise InputFileError("not a spall sidecar (a JSON object with 'schema_version' and 'signal'); "
-                             "pass the data file instead", path=path)
-    if data["schema_version"] != 1:
-        raise InputFileError(f"sidecar schema_version {data['schema_version']!r} is not supported "
-                             "(this spall reads version 1)", path=path)
-    return data
-
-
-def _sidecar_data_path(path: Path, sidecar: dict) -> Path:
-    sig = sidecar.get("signal")
-    name = sig.get("file") if isinstance(sig, dict) else None
-    if not isinstance(name, str) or not name:
-        raise InputFileError("sidecar has no 'signal': {'file': ...} naming its data file", path=path)
-    return path.parent / name
-
-
-def _sidecar_column(sidecar: dict, fmt: str):
-    sig = sidecar.get("signal")
-    if isinstance(sig, dict) and isinstance(sig.get("column"), str) and fmt in ("csv", "npz"):
-        return sig["column"]
-    return None
-
-
-def _sidecar_number(sidecar, key, path):
-    value = sidecar.get(key)
-    if value is None:
-        return None
-    try:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError
-        return float(value)
-    except (TypeError, OverflowError):
-        raise InputFileError(f"sidecar {key}={str(value)[:40]!r} is not a usable number", path=path) from None
+    return parse_sidecar(raw, path, required=required)
 
 
 def _apply_sidecar(raw: _Raw, sidecar: dict, spath: Path, data_path: Path) -> None:
-    fs = _sidecar_number(sidecar, "fs_hz", spath)
+    fs = sidecar_number(sidecar, "fs_hz", spath)
     if fs is not None:
         raw.fs.insert(0, (fs, f"sidecar {spath.name}"))
-    speed = _sidecar_number(sidecar, "shaft_speed_hz", spath)
+    speed = sidecar_number(sidecar, "shaft_speed_hz", spath)
     if speed is None:
-        rpm = _sidecar_number(sidecar, "rpm", spath)
+        rpm = sidecar_number(sidecar, "rpm", spath)
         speed = None if rpm is None else rpm / 60.0
     if speed is not None:
         raw.speed.insert(0, (speed, f"sidecar {spath.name}"))
@@ -833,7 +792,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
             raise InputFileError("no numeric signal column besides the time/index columns", path=path)
         else:
             raise InputFileError(f"several signal columns {[labels[i] for i in candidates]}; pick one "
-                                 "with --column NAME|INDEX", path=path)
+                                 "with column=NAME|INDEX", path=path)
     probe_time = time_idx is None and sig_idx != 0 and 0 in numeric_cols and 0 not in index_cols
     parse = {sig_idx}
     if time_idx is not None:
@@ -856,7 +815,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         elif tentative:
             raise InputFileError(
                 f"several signal columns {[labels[i] for i in candidates]} (column {labels[0]!r} is not "
-                f"a time column: it {problem[0]}); pick one with --column NAME|INDEX", path=path)
+                f"a time column: it {problem[0]}); pick one with column=NAME|INDEX", path=path)
     if time_idx is not None:
         with np.errstate(over="ignore"):
             t = data[time_idx] * time_scale
@@ -864,7 +823,7 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         if problem is not None:
             msg, row = problem
             raise InputFileError(f"time column {labels[time_idx]!r} {msg}; fix the time column or "
-                                 "drop it and pass --fs", path=path,
+                                 "drop it and pass fs_hz", path=path,
                                  line=_row_line(path, encoding, first_data_line, row))
         fs_list.append((fs_t, f"time column {labels[time_idx]!r}"))
         info.append(f"time column {labels[time_idx]!r}"
@@ -989,7 +948,7 @@ def _read_wav(path: Path, *, column, channel, max_samples) -> _Raw:
                 raise ParameterError(f"column={column!r} and channel={channel} disagree; use channel")
             channel = int(column)
         else:
-            raise ParameterError(f"column={column!r}: WAV channels are chosen by index (--channel N)")
+            raise ParameterError(f"column={column!r}: WAV channels are chosen by index (channel=N)")
     size = path.stat().st_size
     with _open_binary(path) as fh:
         riff = fh.read(12)
@@ -1048,7 +1007,7 @@ def _read_wav(path: Path, *, column, channel, max_samples) -> _Raw:
             raise InputFileError(f"{n_frames} samples per channel, above the {max_samples} limit; split the "
                                  "recording", path=path)
         if n_ch > 1 and channel is None:
-            raise InputFileError(f"WAV has {n_ch} channels; choose one with --channel 0..{n_ch - 1}",
+            raise InputFileError(f"WAV has {n_ch} channels; choose one with channel=0..{n_ch - 1}",
                                  path=path)
         if channel is not None and not -n_ch <= channel < n_ch:
             raise ParameterError(f"channel={channel} out of range: the WAV has {n_ch} channel(s) "
@@ -1172,7 +1131,7 @@ def _read_mat(path: Path, *, column, channel, max_samples) -> _Raw:
         name = vectors[0]
     else:
         raise InputFileError("no CWRU (X###_DE_time) or MFPT (struct 'bearing') variables and no single "
-                             f"signal vector; the file has: {have}; pick one with --column NAME", path=path)
+                             f"signal vector; the file has: {have}; pick one with column=NAME", path=path)
     fs_vars = [n for n in _FS_NAMES if n in shapes and int(np.prod(shapes[n][0])) == 1]
     mat = load([name, *fs_vars[:1]])
     arr = mat.get(name)
@@ -1214,7 +1173,7 @@ def _read_cwru_mat(path, cwru, shapes, load, *, column, channel, have) -> _Raw:
             names = with_rpm if len(with_rpm) == 1 else names
         if len(names) > 1:
             raise InputFileError(f"several CWRU {sensor} records {sorted(names)}; pick one with "
-                                 "--column NAME", path=path)
+                                 "column=NAME", path=path)
         name = names[0]
         number = cwru[name].group(1)
     rpm_name = f"X{number}RPM"
@@ -1234,7 +1193,8 @@ def _read_cwru_mat(path, cwru, shapes, load, *, column, channel, have) -> _Raw:
         fs.append((rate[0], rate[1]))
         info.append(f"CWRU rate {rate[0]:g} Hz inferred from {rate[1]} (CWRU .mat files do not store it)")
     g = get_bearing("6205")
-    info.append("CWRU drive-end bearing SKF 6205 assumed (fan-end faults are on a 6203: pass --bearing)")
+    info.append("CWRU drive-end bearing SKF 6205 assumed "
+                "(fan-end faults are on a 6203: pass bearing=PATH.json)")
     return _Raw(signal=x, channel=chan, format="mat", fs=fs, speed=speed,
                 bearing=(g, "CWRU layout"), units=None, sample_format=dtype, info=info)
 
@@ -1330,7 +1290,7 @@ def _read_npz(path: Path, *, column, channel, max_samples) -> _Raw:
         key = "acceleration_m_s2"
     else:
         raise InputFileError(f"cannot tell which array is the signal; it has: {have}; pick one with "
-                             "--column KEY", path=path)
+                             "column=KEY", path=path)
     if size(key) > max_samples:
         raise InputFileError(f"array {key!r} has shape {shapes[key][0]}, above the {max_samples}-sample "
                              "limit; split the record", path=path)
@@ -1372,6 +1332,6 @@ def _read_npz(path: Path, *, column, channel, max_samples) -> _Raw:
         if m is None or m.group(3) == "DE":
             bearing = (get_bearing("6205"), "CWRU layout (drive-end SKF 6205)")
         else:
-            info.append("CWRU fan-end fault (6203 bearing): pass --bearing")
+            info.append("CWRU fan-end fault (6203 bearing): pass bearing=PATH.json")
     return _Raw(signal=x, channel=chan, format="npz", fs=fs, speed=speed, bearing=bearing,
                 units="m/s^2" if key == "acceleration_m_s2" else None, sample_format=dtype, info=info)
