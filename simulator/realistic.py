@@ -94,6 +94,12 @@ class Realism:
     ----------
     ball_path : bool
         Finite-ball depth profile (True) or the paper's rectangular depth (False).
+    ball_inertia : bool
+        Radial inertia of the ball inside the spall (:mod:`simulator.ball`; True, the default): the
+        exit impact is an impact. False: the massless ball of :mod:`simulator.defect` (a smooth
+        re-load). Needs ``ball_path``.
+    contact_damping : float in [0, 1)
+        Damping ratio ζb of each ball contact's linearised oscillator (:mod:`simulator.ball`).
     n_modes : int in [0, 20] or None
         Number of in-band structural modes of the drawn transfer path; 0 = the sensor resonance
         alone on the outer race; None = no transfer path (the measured signal is yb'' as in the paper).
@@ -106,12 +112,22 @@ class Realism:
     """
 
     ball_path: bool = True
+    ball_inertia: bool = True
+    contact_damping: float = 0.1
     n_modes: int | None = 3
     speed_fluctuation: float = 0.0
     fluctuation_band_hz: tuple[float, float] = (0.2, 2.0)
     transfer_path: object = None
 
     def __post_init__(self):
+        if self.ball_inertia and not self.ball_path:
+            raise ParameterError(
+                "ball_inertia=True needs ball_path=True (a ball with mass cannot climb the rectangle's "
+                "vertical edge); set ball_inertia=False for the paper's rectangle"
+            )
+        zb = self.contact_damping
+        if isinstance(zb, bool) or not isinstance(zb, int | float) or not (math.isfinite(zb) and 0 <= zb < 1):
+            raise ParameterError(f"contact_damping={zb!r} must be in [0, 1) (a damping ratio; default 0.1)")
         if self.n_modes is not None and (
             isinstance(self.n_modes, bool)
             or not isinstance(self.n_modes, int | np.integer)
@@ -138,6 +154,8 @@ class Realism:
     def to_dict(self) -> dict:
         return {
             "ball_path": bool(self.ball_path),
+            "ball_inertia": bool(self.ball_inertia),
+            "contact_damping": float(self.contact_damping),
             "n_modes": None if self.n_modes is None else int(self.n_modes),
             "speed_fluctuation": float(self.speed_fluctuation),
             "fluctuation_band_hz": list(self.fluctuation_band_hz),
@@ -221,15 +239,20 @@ def passage_events(
     depth_m=0.0,
     race_radius_m=1.0,
     ball_radius_m=0.0,
+    first_strike=False,
 ) -> dict:
     """Per-passage contact loss, exit impact, bottom contact and count of contact changes.
 
-    Each re-contact is classified by the constraint of :func:`simulator.defect.depth_profile_m`
-    that is active at its instant (the ball-centre angle ψ is interpolated linearly in time between
-    the passage's entry and exit — the speed fluctuation is far too slow to matter over one passage):
-    on the trailing edge it is the exit impact, on the bottom a bottom contact. ``impact`` is the
-    last trailing-edge re-contact, ``bottom`` the first bottom re-contact, ``contact_loss`` the first
-    loss. All times in integration time; ``ball`` is 1-based (paper's j), ``cross_ball`` 0-based.
+    ``cross_kind`` is even for a contact that opens and odd for one that closes (massless ball: 0/1
+    for its approach δj; ball with inertia: 0/1 inner contact, 2/3 outer contact). Each closing is
+    classified by the constraint of :func:`simulator.defect.depth_profile_m` that is active at its
+    instant (the ball-centre angle ψ is interpolated linearly in time between the passage's entry and
+    exit — the speed fluctuation is far too slow to matter over one passage): on the trailing edge
+    it is the exit impact, on the bottom a bottom contact. ``contact_loss`` is the first opening,
+    ``bottom`` the first bottom closing; ``impact`` the last trailing-edge closing (massless ball,
+    ``first_strike=False``: there is one re-load) or the first trailing-edge closing after the loss
+    (ball with inertia: the strike; the ball may bounce between the races after it). All times in
+    integration time; ``ball`` is 1-based (paper's j), ``cross_ball`` 0-based.
     """
     from simulator.defect import edge_drop_m
 
@@ -245,15 +268,20 @@ def passage_events(
         order = np.argsort(tt, kind="stable")
         tt, kk = tt[order], kk[order]
         count[i] = tt.size
-        lost = np.flatnonzero(kk == 0)
+        closing = kk % 2 == 1
+        lost = np.flatnonzero(~closing)
         if lost.size:
             loss[i] = tt[lost[0]]
         psi = defect_angle_rad * np.clip((tt - t_entry[i]) / (t_exit[i] - t_entry[i]), 0.0, 1.0)
         lead = edge_drop_m(psi, **kw)
         trail = edge_drop_m(defect_angle_rad - psi, **kw)
-        on_trail = (kk == 1) & (trail <= np.minimum(lead, depth_m))
-        on_bottom = (kk == 1) & (depth_m < np.minimum(lead, trail))
-        if on_trail.any():
+        on_trail = closing & (trail <= np.minimum(lead, depth_m))
+        on_bottom = closing & (depth_m < np.minimum(lead, trail))
+        if first_strike and lost.size:
+            on_trail &= tt > tt[lost[0]]
+            if on_trail.any():
+                impact[i] = tt[np.flatnonzero(on_trail)[0]]
+        elif on_trail.any():
             impact[i] = tt[np.flatnonzero(on_trail)[-1]]
         if on_bottom.any():
             bottom[i] = tt[np.flatnonzero(on_bottom)[0]]
@@ -305,26 +333,37 @@ def integrate(
     if path is not None:
         path._check_rate(fs_int)
     keep_all = path is not None
-    max_cross = 8 * len(ev.t_entry) + 64
-    ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = defect.integrate_profile(
-        y0,
-        p,
-        h,
-        n_steps,
-        0 if keep_all else i_out0,
-        n_steps if keep_all else n_int,
-        ev.ca0,
-        ev.sa0,
-        ev.beta0,
-        ev.ev_t,
-        ev.ev_ball,
-        ev.ev_kind,
-        ev.ev_c,
-        ev.ev_s,
-        geo,
-        np.ascontiguousarray(law.fl, dtype=np.float64),
-        max_cross,
-    )
+    inertia = realism.ball_inertia and defect_angle > 0
+    max_cross = (32 if inertia else 8) * len(ev.t_entry) + 64
+    args = (
+        y0, p, h, n_steps, 0 if keep_all else i_out0, n_steps if keep_all else n_int,
+        ev.ca0, ev.sa0, ev.beta0, ev.ev_t, ev.ev_ball, ev.ev_kind, ev.ev_c, ev.ev_s,
+        geo, np.ascontiguousarray(law.fl, dtype=np.float64),
+    )  # fmt: skip
+    n_sub = 1
+    if inertia:
+        from simulator import ball
+
+        mass = ball.ball_mass_kg(geometry.ball_diameter_m)
+        # the largest static ball load: the approach along the shaft's static offset
+        f_max = (
+            params.kb_n_m1_5 * max(math.hypot(y0[0] - y0[2], y0[1] - y0[3]) - params.clearance_m, 0.0) ** 1.5
+        )
+        n_sub = ball.substeps(
+            max_ball_force_n=f_max, mass_kg=mass, kb_n_m1_5=params.kb_n_m1_5, fs_int_hz=fs_int
+        )
+        bp = ball.pack_ball(
+            mass_kg=mass,
+            kb_n_m1_5=params.kb_n_m1_5,
+            damping_ratio=realism.contact_damping,
+            cage_speed_rad_s=law.w0,
+            pitch_radius_m=0.5 * geometry.pitch_diameter_m,
+        )
+        ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = ball.integrate_inertia(
+            *args, bp, n_sub, max_cross
+        )
+    else:
+        ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = defect.integrate_profile(*args, max_cross)
     if n_cross > max_cross:
         raise ParameterError(
             f"{n_cross} contact changes inside the defect (more than {max_cross}): the ball chatters; "
@@ -347,6 +386,7 @@ def integrate(
         depth_m=params.depth_m if realism.ball_path else math.inf,
         race_radius_m=geo[0],
         ball_radius_m=geo[1] if realism.ball_path else 0.0,
+        first_strike=inertia,
     )
     # the healthy approach of a ball at the defect's centre (static equilibrium of the start state)
     centre = params.defect_position_rad + 0.5 * defect_angle
@@ -377,7 +417,16 @@ def integrate(
             "passage_cage_speed_rad_s": _json_times(defect_angle / (t_out - t_in))
             if defect_angle > 0
             else [],
-            "event_times_rate_hz": float(fs_int),
+            "event_times_rate_hz": float(fs_int * n_sub),
+            "ball_inertia": None
+            if not inertia
+            else {
+                "ball_mass_kg": float(bp[0]),
+                "contact_stiffness_n_m1_5": float(bp[1]),
+                "contact_damping_ratio": float(realism.contact_damping),
+                "centrifugal_force_n": float(bp[0] * bp[5]),
+                "substeps_in_defect": int(n_sub),
+            },
         }
 
     return signal, ypdd, labels

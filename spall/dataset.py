@@ -268,6 +268,15 @@ PARAMETERS: dict[str, _Param] = {
             description="realistic only: 1 = finite ball in the spall, 0 = the paper's rectangular depth",
         ),
         _Param(
+            name="ball_inertia",
+            kind="int",
+            units="1",
+            default=1,
+            low=0,
+            high=1,
+            description="realistic only: 1 = the ball's radial inertia in the spall (exit impact), 0 = none",
+        ),
+        _Param(
             name="n_modes",
             kind="int",
             units="1",
@@ -289,7 +298,7 @@ PARAMETERS: dict[str, _Param] = {
 }
 #: parameters added with the realistic path: left out of a recipe's fingerprint while fixed at their
 #: default, so the fingerprints (and resumable datasets) of the older recipes do not change
-_REALISTIC_KEYS = ("realistic", "ball_path", "n_modes", "speed_fluctuation")
+_REALISTIC_KEYS = ("realistic", "ball_path", "ball_inertia", "n_modes", "speed_fluctuation")
 _PARAM_ORDER = tuple(PARAMETERS)
 _DATASET_KEYS = {
     "name": "dataset name (used in the card)",
@@ -807,8 +816,11 @@ def _realism(params: Mapping[str, object]):
         return None
     from simulator.realistic import Realism
 
+    ball_path = bool(int(params.get("ball_path", 1)))
     return Realism(
-        ball_path=bool(int(params.get("ball_path", 1))),
+        ball_path=ball_path,
+        # the rectangle has no ball inertia (a ball with mass cannot climb its vertical edge)
+        ball_inertia=ball_path and bool(int(params.get("ball_inertia", 1))),
         n_modes=int(params.get("n_modes", 3)),
         speed_fluctuation=float(params.get("speed_fluctuation", 0.0)),
     )

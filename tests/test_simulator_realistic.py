@@ -87,7 +87,11 @@ def test_compiled_profile_equals_the_numpy_profile():
 def test_rectangle_through_the_realistic_kernel_reproduces_the_paper_model():
     base = simulate_record(2e-3, n_samples=2048, slip=0.01, seed=5)
     rect = simulate_record(
-        2e-3, n_samples=2048, slip=0.01, seed=5, realism=Realism(ball_path=False, n_modes=None)
+        2e-3,
+        n_samples=2048,
+        slip=0.01,
+        seed=5,
+        realism=Realism(ball_path=False, ball_inertia=False, n_modes=None),
     )
     np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
     np.testing.assert_array_equal(rect.entries_s, base.entries_s)
@@ -103,7 +107,7 @@ def test_varying_speed_rotation_path_reproduces_the_paper_kernel_with_drift():
     # realistic kernel rotates it by exact increments (its fast path for drift and fluctuation)
     kw = {"n_samples": 4096, "slip": 0.01, "speed_drift": 0.2, "seed": 2}
     base = simulate_record(2e-3, **kw)
-    rect = simulate_record(2e-3, **kw, realism=Realism(ball_path=False, n_modes=None))
+    rect = simulate_record(2e-3, **kw, realism=Realism(ball_path=False, ball_inertia=False, n_modes=None))
     np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
 
 
@@ -128,7 +132,9 @@ def test_exit_impact_comes_where_the_trailing_edge_meets_the_quasi_static_approa
     # δ1. Measured (bench/realistic_events.py): within 0.02·T at these sizes (shaft dynamics).
     g = get_bearing(bearing)
     params = ModelParameters(load_n=load, depth_m=50e-6)
-    rec = simulate_record(width, bearing=g, params=params, n_samples=2048, realism=Realism(n_modes=None))
+    rec = simulate_record(
+        width, bearing=g, params=params, n_samples=2048, realism=Realism(n_modes=None, ball_inertia=False)
+    )
     lab = sidecar_labels(rec)
     dphi = rec.defect_angle_rad
     kw = {"race_radius_m": g.outer_race_diameter_m / 2, "ball_radius_m": g.ball_diameter_m / 2}
@@ -149,7 +155,9 @@ def test_exit_impact_comes_where_the_trailing_edge_meets_the_quasi_static_approa
 
 def test_shallow_spall_under_load_never_unloads():
     # h = 10 µm below the ~18 µm approach of the 6307 at 1 kN: a dip of the force, no impact at all
-    rec = simulate_record(2e-3, depth_m=10e-6, n_samples=1024, realism=Realism(n_modes=None))
+    rec = simulate_record(
+        2e-3, depth_m=10e-6, n_samples=1024, realism=Realism(n_modes=None, ball_inertia=False)
+    )
     lab = sidecar_labels(rec)
     assert set(lab["n_contact_changes"]) == {0}
     assert all(v is None for v in lab["impact_s"] + lab["contact_loss_s"])

@@ -116,6 +116,11 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
         help="depth seen by the ball: finite (ball radius and edges, default) or the paper's rectangle",
     )
     g.add_argument(
+        "--massless-ball",
+        action="store_true",
+        help="leave out the ball's radial inertia in the spall (smooth re-load instead of an exit impact)",
+    )
+    g.add_argument(
         "--modes",
         type=int,
         default=None,
@@ -161,6 +166,7 @@ def _realism(args):
             ("--modes", args.modes),
             ("--speed-fluctuation", args.speed_fluctuation),
             ("--no-transfer-path", args.no_transfer_path or None),
+            ("--massless-ball", args.massless_ball or None),
         )
         if value is not None
     ]
@@ -183,6 +189,7 @@ def _realism(args):
 
     return Realism(
         ball_path=args.ball_path != "rectangle",
+        ball_inertia=args.ball_path != "rectangle" and not args.massless_ball,
         n_modes=None if args.no_transfer_path else (3 if args.modes is None else args.modes),
         speed_fluctuation=fluct,
     )
