@@ -280,6 +280,8 @@ def test_cli_realistic_flags_need_realistic(tmp_path, capsys):
     out = tmp_path / "x.npz"
     assert main(["simulate", "--width-mm", "2", "--modes", "3", "--out", str(out)]) == 2
     assert "--realistic" in capsys.readouterr().err
+    assert main(["simulate", "--width-mm", "2", "--massless-ball", "--out", str(out)]) == 2
+    assert "--massless-ball" in capsys.readouterr().err
     assert main(["simulate", "--realistic", "--modes", "3", "--no-transfer-path", "--width-mm", "2",
                  "--out", str(out)]) == 2  # fmt: skip
     assert not list(tmp_path.iterdir())
@@ -313,3 +315,120 @@ def test_realistic_recipes_parse_and_the_smoke_recipe_generates(tmp_path):
     for row in rows:
         lab = json.loads((tmp_path / "ds" / row["sidecar"]).read_text())
         assert lab["transfer_path"]["modes"] and len(lab["impact_s"]) == lab["n_passages"]
+
+
+# -- ball inertia (simulator.ball) ---------------------------------------------------------------
+def test_ball_mass_and_contact_split_reference_values():
+    from simulator.ball import ball_mass_kg, ball_mode_hz, contact_stiffness
+
+    # 7,800 kg/m³ × π × (7.94 mm)³ / 6 = 2.044348 g (6205), × (14 mm)³ = 11.20669 g (6307) (decimal)
+    assert ball_mass_kg(7.94e-3) == pytest.approx(2.04434756e-3, rel=1e-8)
+    assert ball_mass_kg(14e-3) == pytest.approx(11.20668931e-3, rel=1e-8)
+    # two equal contacts in series carry the same force at half the approach each: kb δ^1.5
+    kb = 1.8978e10
+    kc = contact_stiffness(kb)
+    delta = 12e-6
+    assert kc * (delta / 2) ** 1.5 == pytest.approx(kb * delta**1.5, rel=1e-12)
+    # ball mode: two contacts in parallel, each dF/dδ = 1.5 kc δc^0.5 at the force's δc
+    f = 300.0
+    dc = (f / kc) ** (2 / 3)
+    want = math.sqrt(2 * 1.5 * kc * math.sqrt(dc) / 2.044e-3) / (2 * math.pi)
+    assert ball_mode_hz(f, mass_kg=2.044e-3, kb_n_m1_5=kb) == pytest.approx(want, rel=1e-9)
+
+
+def _hf_at_impacts(rec, lab, fs):
+    """RMS of yp'' in 5–20 kHz in [impact − 0.1 ms, impact + 0.4 ms] (bench/realistic_events.py)."""
+    from scipy import signal as sps
+
+    x = sps.sosfiltfilt(
+        sps.butter(6, [5000.0, 20000.0], btype="band", fs=fs, output="sos"), rec.outer_race_signal
+    )
+    t = np.arange(x.size) / fs
+    win = np.zeros(x.size, bool)
+    for v in lab["impact_s"]:
+        if v is not None:
+            win |= (t > v - 0.1e-3) & (t < v + 0.4e-3)
+    return math.sqrt(np.mean(x[win] ** 2))
+
+
+@pytest.mark.parametrize(("bearing", "load", "factor"), [("6307", 500.0, 5.0), ("6205", 50.0, 2.0)])
+def test_ball_inertia_makes_the_exit_impact_broadband(bearing, load, factor):
+    # measured (bench/realistic_events.py, 2 mm, 100 µm, 1500 rpm): the 5–20 kHz RMS of yp'' around
+    # the impact is 10.1x (6307, 500 N) and 3.5x (6205, 50 N) the massless ball's; the massless
+    # re-load is a smooth force rise, the ball with mass is struck by the trailing edge
+    fs = 51200.0
+    out = {}
+    for inertia in (False, True):
+        rec = simulate_record(
+            2e-3, bearing=bearing, shaft_speed_hz=25.0, fs_hz=fs, n_samples=4096, oversample=8, load_n=load,
+            depth_m=100e-6, keep_outer_race=True, realism=Realism(n_modes=None, ball_inertia=inertia),
+        )  # fmt: skip
+        out[inertia] = (_hf_at_impacts(rec, sidecar_labels(rec), fs), sidecar_labels(rec))
+    assert out[True][0] > factor * out[False][0]
+    # the free ball falls less deep than the profile allows, so the trailing edge strikes it earlier
+    # than the massless ball's re-load
+    imp = {
+        k: np.nanmedian(np.array(v[1]["impact_s"], float) - np.array(v[1]["entry_onset_s"]))
+        for k, v in out.items()
+    }
+    assert imp[True] < imp[False]
+
+
+def test_ball_inertia_labels_are_consistent():
+    rec = simulate_record(
+        3e-3, bearing="6205", shaft_speed_hz=15.0, fs_hz=25600.0, n_samples=25600, oversample=10, slip=0.01,
+        load_n=400.0, depth_m=80e-6, snr_db=5.0, seed=4, realism=Realism(n_modes=3, speed_fluctuation=0.005),
+    )  # fmt: skip
+    lab = json.loads(json.dumps(sidecar_labels(rec), allow_nan=False))
+    e, lo, im, re = (
+        np.array(lab[k], dtype=float) for k in ("entry_onset_s", "contact_loss_s", "impact_s", "reload_s")
+    )
+    assert lab["n_passages"] > 40
+    assert np.all((e < lo) & (lo < im) & (im < re))
+    # loaded at the entry and at the exit: every opening is closed again
+    changes = np.array(lab["n_contact_changes"])
+    assert np.all(changes >= 2) and np.all(changes % 2 == 0)
+    info = lab["ball_inertia"]
+    assert info["ball_mass_kg"] == pytest.approx(2.04438e-3, rel=1e-4)
+    # sub-steps: at least 10 per ball-mode period at 1.5x the largest static ball load
+    assert info["substeps_in_defect"] >= 2 and lab["event_times_rate_hz"] >= 700e3
+    assert lab["realistic"]["ball_inertia"] is True
+
+
+def test_ball_inertia_converges_with_the_internal_rate():
+    # ×8 (409.6 kHz, 2 sub-steps in the defect) against ×32: impacts within 1 µs (measured 0.4 µs),
+    # the 5–20 kHz waveform of yp'' within 3 % (measured 1.1 %, part of it the different anti-alias filters)
+    from scipy import signal as sps
+
+    sos = sps.butter(6, [5000.0, 20000.0], btype="band", fs=51200.0, output="sos")
+    res = []
+    for k in (8, 32):
+        rec = simulate_record(
+            2e-3, bearing="6205", shaft_speed_hz=25.0, fs_hz=51200.0, n_samples=4096, oversample=k,
+            load_n=1000.0, depth_m=100e-6, keep_outer_race=True, realism=Realism(n_modes=None),
+        )  # fmt: skip
+        res.append(
+            (sps.sosfiltfilt(sos, rec.outer_race_signal), np.array(sidecar_labels(rec)["impact_s"], float))
+        )
+    (y8, i8), (y32, i32) = res
+    assert np.max(np.abs(i8 - i32)) < 1e-6
+    assert np.sqrt(np.mean((y8 - y32) ** 2) / np.mean(y32**2)) < 0.03
+
+
+def test_ball_inertia_runtime_guard():
+    import time
+
+    kw = {"bearing": "6205", "shaft_speed_hz": 20.0, "fs_hz": 51200.0, "oversample": 8, "seed": 3}
+    simulate_record(4e-3, n_samples=2048, realism=Realism(), **kw)  # compiled / loaded from cache
+    t = time.perf_counter()
+    simulate_record(4e-3, n_samples=51200, snr_db=10.0, realism=Realism(speed_fluctuation=0.005), **kw)
+    # measured 0.3 s on the shared 2-core machine (massless: 0.13 s); loose for a loaded machine
+    assert time.perf_counter() - t < 5.0
+
+
+def test_ball_inertia_validation():
+    with pytest.raises(ParameterError, match="ball_path"):
+        Realism(ball_path=False)
+    with pytest.raises(ParameterError, match="contact_damping"):
+        Realism(contact_damping=1.5)
+    assert Realism(ball_path=False, ball_inertia=False).to_dict()["ball_inertia"] is False
