@@ -9,11 +9,12 @@ kinematic T = Δφd/ωc:
 
 * loss: the first contact that opens (the ball leaves the load path);
 * impact: the first trailing-edge strike after the loss (inertia) / the re-contact (massless);
+* hardest: the trailing-edge strike with the largest closing speed (inertia; the strongest blow);
 * full re-load: the geometric exit x = L (= 1 by definition, checked);
 * changes: contact openings and closings inside the defect (2 for a clean loss and re-load);
-* HF: RMS of the outer-race acceleration yp'' in 5–20 kHz in [impact − 0.1 ms, impact + 0.4 ms]
-  over its RMS between passages (outside [entry − 0.5 ms, exit + 1.5 ms]), in dB, and the ratio
-  of the inertia model's impact-window RMS to the massless model's.
+* HF: RMS of the outer-race acceleration yp'' in 5–20 kHz over the exit-event window
+  [impact − 0.1 ms, exit + 0.3 ms] over its RMS between passages (outside [entry − 0.5 ms,
+  exit + 1.5 ms]), in dB, and the ratio of the inertia model's window RMS to the massless model's.
 
 Run: ``PYTHONPATH=$PWD .venv/bin/python bench/realistic_events.py``
 """
@@ -52,6 +53,7 @@ def one(bearing, load, width, *, inertia):
     lab = sidecar_labels(rec)
     e, rel = _times(lab, "entry_onset_s"), _times(lab, "reload_s")
     loss, imp = _times(lab, "contact_loss_s"), _times(lab, "impact_s")
+    hard = _times(lab, "hardest_impact_s") if "hardest_impact_s" in lab else np.full(e.size, np.nan)
     x = sps.sosfiltfilt(sps.butter(6, [5000.0, 20000.0], btype="band", fs=FS, output="sos"),
                         rec.outer_race_signal)  # fmt: skip
     t = np.arange(x.size) / FS
@@ -59,8 +61,9 @@ def one(bearing, load, width, *, inertia):
     for a, b in zip(e, rel, strict=True):
         between &= ~((t > a - 0.5e-3) & (t < b + 1.5e-3))
     win = np.zeros(x.size, bool)
-    for i in imp[np.isfinite(imp)]:
-        win |= (t > i - 0.1e-3) & (t < i + 0.4e-3)
+    for i, b in zip(imp, rel, strict=True):
+        if np.isfinite(i):
+            win |= (t > i - 0.1e-3) & (t < b + 0.3e-3)
     rms_imp = math.sqrt(np.mean(x[win] ** 2)) if win.any() else math.nan
     rms_bg = math.sqrt(np.mean(x[between] ** 2))
     T = rec.t_ab_s
@@ -69,6 +72,7 @@ def one(bearing, load, width, *, inertia):
         "t_us": T * 1e6,
         "loss": med(loss - e) / T,
         "impact": med(imp - e) / T,
+        "hardest": med(hard - e) / T,
         "reload": med(rel - e) / T,
         "lead_us": med(rel - imp) * 1e6,
         "changes": int(np.median(lab["n_contact_changes"])),
@@ -82,10 +86,10 @@ def main(argv=None):
     ap.parse_args(argv)
     fmt = lambda v, p=3: "—" if not np.isfinite(v) else f"{v:.{p}f}"  # noqa: E731
     print(
-        "| bearing | Fr N | L mm | T µs | loss/T | impact/T (massless) | exit−impact µs (massless) "
-        "| changes | HF dB (massless) | HF ratio |"
+        "| bearing | Fr N | L mm | T µs | loss/T | impact/T (massless) | hardest/T | exit−impact µs "
+        "(massless) | changes | HF dB (massless) | HF ratio |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for b in BEARINGS:
         for load in LOADS_N:
             for w in WIDTHS_M:
@@ -94,7 +98,7 @@ def main(argv=None):
                 assert abs(x["reload"] - 1.0) < 1e-9  # full re-load = geometric exit, by definition
                 print(
                     f"| {b} | {load:g} | {w * 1e3:g} | {x['t_us']:.1f} | {fmt(x['loss'])} | "
-                    f"{fmt(x['impact'])} ({fmt(m['impact'])}) | "
+                    f"{fmt(x['impact'])} ({fmt(m['impact'])}) | {fmt(x['hardest'])} | "
                     f"{fmt(x['lead_us'], 1)} ({fmt(m['lead_us'], 1)}) | "
                     f"{x['changes']} | {fmt(x['hf_db'], 1)} ({fmt(m['hf_db'], 1)}) | "
                     f"{fmt(x['rms_imp'] / m['rms_imp'], 1)} |",

@@ -269,9 +269,10 @@ def integrate_inertia(
     ybdd, ypdd : (n_out,) float64
     y_end : (10 + 2 nb,) float64
         The 5-DOF state, then ρj, then ρj' (meaningful only for balls inside the defect).
-    cross_t, cross_ball, cross_kind, n_cross
+    cross_t, cross_ball, cross_kind, cross_v, n_cross
         Contact changes of the balls inside the defect, interpolated linearly inside the sub-step:
-        kind 0 = inner contact opens, 1 = inner closes, 2 = outer opens, 3 = outer closes.
+        kind 0 = inner contact opens, 1 = inner closes, 2 = outer opens, 3 = outer closes; cross_v
+        the rate of the contact's approach over that sub-step (m/s; the closing speed of a strike).
     """
     w0 = p[13]
     a = p[14]
@@ -296,6 +297,7 @@ def integrate_inertia(
     cross_t = np.empty(max_crossings)
     cross_ball = np.empty(max_crossings, dtype=np.int64)
     cross_kind = np.empty(max_crossings, dtype=np.int64)
+    cross_v = np.empty(max_crossings)
     n_cross = 0
     dep = np.zeros(nb)
     prof = np.zeros(nb)
@@ -454,12 +456,14 @@ def integrate_inertia(
                         cross_t[n_cross] = t_prev[j] + (tb - t_prev[j]) * prev_i[j] / (prev_i[j] - di)
                         cross_ball[n_cross] = j
                         cross_kind[n_cross] = 0 if di <= 0.0 else 1
+                        cross_v[n_cross] = (di - prev_i[j]) / (tb - t_prev[j])
                     n_cross += 1
                 if (do > 0.0) != (prev_o[j] > 0.0):
                     if n_cross < max_crossings:
                         cross_t[n_cross] = t_prev[j] + (tb - t_prev[j]) * prev_o[j] / (prev_o[j] - do)
                         cross_ball[n_cross] = j
                         cross_kind[n_cross] = 2 if do <= 0.0 else 3
+                        cross_v[n_cross] = (do - prev_o[j]) / (tb - t_prev[j])
                     n_cross += 1
                 prev_i[j] = di
                 prev_o[j] = do
@@ -469,4 +473,4 @@ def integrate_inertia(
             ta = tb
             if tb >= t1 - tol:
                 break
-    return ybdd, ypdd, y, cross_t, cross_ball, cross_kind, n_cross
+    return ybdd, ypdd, y, cross_t, cross_ball, cross_kind, cross_v, n_cross

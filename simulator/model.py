@@ -480,9 +480,22 @@ def simulate_record(
     )
     if realism is not None:
         ybdd, ypdd, real_labels = realistic.integrate(
-            realism, real_rng, params=params, geometry=geometry, ev=ev, law=law, y0=y0, p=p, h=h,
-            n_steps=n_steps, i_out0=i_out0, n_int=n_int, fs_out=fs, fs_int=fs_int,
-            defect_angle=defect_angle if width > 0 else 0.0, t_rec0=t_rec0,
+            realism,
+            real_rng,
+            params=params,
+            geometry=geometry,
+            ev=ev,
+            law=law,
+            y0=y0,
+            p=p,
+            h=h,
+            n_steps=n_steps,
+            i_out0=i_out0,
+            n_int=n_int,
+            fs_out=fs,
+            fs_int=fs_int,
+            defect_angle=defect_angle if width > 0 else 0.0,
+            t_rec0=t_rec0,
         )
     else:
         ybdd, ypdd, _ = _integrator.integrate(

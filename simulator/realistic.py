@@ -240,6 +240,7 @@ def passage_events(
     race_radius_m=1.0,
     ball_radius_m=0.0,
     first_strike=False,
+    cross_v=None,
 ) -> dict:
     """Per-passage contact loss, exit impact, bottom contact and count of contact changes.
 
@@ -251,7 +252,9 @@ def passage_events(
     it is the exit impact, on the bottom a bottom contact. ``contact_loss`` is the first opening,
     ``bottom`` the first bottom closing; ``impact`` the last trailing-edge closing (massless ball,
     ``first_strike=False``: there is one re-load) or the first trailing-edge closing after the loss
-    (ball with inertia: the strike; the ball may bounce between the races after it). All times in
+    (ball with inertia: the strike; the ball may bounce between the races after it); with the
+    closing speeds ``cross_v``, ``hardest_impact`` is the trailing-edge closing after the loss with
+    the largest closing speed (the strongest blow of the impact group). All times in
     integration time; ``ball`` is 1-based (paper's j), ``cross_ball`` 0-based.
     """
     from simulator.defect import edge_drop_m
@@ -260,13 +263,15 @@ def passage_events(
     loss = np.full(n, np.nan)
     impact = np.full(n, np.nan)
     bottom = np.full(n, np.nan)
+    hardest = np.full(n, np.nan)
     count = np.zeros(n, dtype=np.int64)
     kw = {"race_radius_m": race_radius_m, "ball_radius_m": ball_radius_m}
     for i in range(n):
         sel = (cross_ball == ball[i] - 1) & (cross_t >= t_entry[i] - h_s) & (cross_t <= t_exit[i] + h_s)
         tt, kk = cross_t[sel], cross_kind[sel]
+        vv = cross_v[sel] if cross_v is not None else np.zeros(tt.size)
         order = np.argsort(tt, kind="stable")
-        tt, kk = tt[order], kk[order]
+        tt, kk, vv = tt[order], kk[order], vv[order]
         count[i] = tt.size
         closing = kk % 2 == 1
         lost = np.flatnonzero(~closing)
@@ -281,11 +286,20 @@ def passage_events(
             on_trail &= tt > tt[lost[0]]
             if on_trail.any():
                 impact[i] = tt[np.flatnonzero(on_trail)[0]]
+                if cross_v is not None:
+                    k = np.flatnonzero(on_trail)
+                    hardest[i] = tt[k[np.argmax(vv[k])]]
         elif on_trail.any():
             impact[i] = tt[np.flatnonzero(on_trail)[-1]]
         if on_bottom.any():
             bottom[i] = tt[np.flatnonzero(on_bottom)[0]]
-    return {"contact_loss": loss, "impact": impact, "bottom_contact": bottom, "n_contact_changes": count}
+    return {
+        "contact_loss": loss,
+        "impact": impact,
+        "hardest_impact": hardest,
+        "bottom_contact": bottom,
+        "n_contact_changes": count,
+    }
 
 
 def _json_times(a) -> list:
@@ -359,11 +373,12 @@ def integrate(
             cage_speed_rad_s=law.w0,
             pitch_radius_m=0.5 * geometry.pitch_diameter_m,
         )
-        ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = ball.integrate_inertia(
+        ybdd, ypdd, _, cross_t, cross_ball, cross_kind, cross_v, n_cross = ball.integrate_inertia(
             *args, bp, n_sub, max_cross
         )
     else:
         ybdd, ypdd, _, cross_t, cross_ball, cross_kind, n_cross = defect.integrate_profile(*args, max_cross)
+        cross_v = None
     if n_cross > max_cross:
         raise ParameterError(
             f"{n_cross} contact changes inside the defect (more than {max_cross}): the ball chatters; "
@@ -387,6 +402,7 @@ def integrate(
         race_radius_m=geo[0],
         ball_radius_m=geo[1] if realism.ball_path else 0.0,
         first_strike=inertia,
+        cross_v=None if cross_v is None else cross_v[:n_cross],
     )
     # the healthy approach of a ball at the defect's centre (static equilibrium of the start state)
     centre = params.defect_position_rad + 0.5 * defect_angle
@@ -410,6 +426,7 @@ def integrate(
             "entry_onset_s": _json_times(entries_s[inside]),
             "contact_loss_s": _json_times(ev_info["contact_loss"][inside] - t_rec0),
             "impact_s": _json_times(ev_info["impact"][inside] - t_rec0),
+            "hardest_impact_s": _json_times(ev_info["hardest_impact"][inside] - t_rec0),
             "bottom_contact_s": _json_times(ev_info["bottom_contact"][inside] - t_rec0),
             "reload_s": _json_times(exits_s[inside]),
             "n_contact_changes": [int(v) for v in ev_info["n_contact_changes"][inside]],

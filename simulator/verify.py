@@ -288,8 +288,9 @@ def reproduce_table2(
     wc = float(g.cage_speed_rad_s(shaft_speed_hz))
     rows = []
     for width_mm in widths_mm:
-        rec, found = raw_passages(width_mm, shaft_speed_hz=shaft_speed_hz, fs_hz=fs_hz,
-                                  duration_s=duration_s, bearing=g)
+        rec, found = raw_passages(
+            width_mm, shaft_speed_hz=shaft_speed_hz, fs_hz=fs_hz, duration_s=duration_s, bearing=g
+        )
         if found.entries_s.size == 0:
             raise SignalError(f"no complete passage found for L = {width_mm} mm; lengthen duration_s")
         ab = float(np.mean(found.t_ab_s))

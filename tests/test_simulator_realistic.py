@@ -337,7 +337,7 @@ def test_ball_mass_and_contact_split_reference_values():
 
 
 def _hf_at_impacts(rec, lab, fs):
-    """RMS of yp'' in 5–20 kHz in [impact − 0.1 ms, impact + 0.4 ms] (bench/realistic_events.py)."""
+    """RMS of yp'' in 5–20 kHz in [impact − 0.1 ms, exit + 0.3 ms] (bench/realistic_events.py)."""
     from scipy import signal as sps
 
     x = sps.sosfiltfilt(
@@ -345,16 +345,16 @@ def _hf_at_impacts(rec, lab, fs):
     )
     t = np.arange(x.size) / fs
     win = np.zeros(x.size, bool)
-    for v in lab["impact_s"]:
+    for v, b in zip(lab["impact_s"], lab["reload_s"], strict=True):
         if v is not None:
-            win |= (t > v - 0.1e-3) & (t < v + 0.4e-3)
+            win |= (t > v - 0.1e-3) & (t < b + 0.3e-3)
     return math.sqrt(np.mean(x[win] ** 2))
 
 
 @pytest.mark.parametrize(("bearing", "load", "factor"), [("6307", 500.0, 5.0), ("6205", 50.0, 2.0)])
 def test_ball_inertia_makes_the_exit_impact_broadband(bearing, load, factor):
-    # measured (bench/realistic_events.py, 2 mm, 100 µm, 1500 rpm): the 5–20 kHz RMS of yp'' around
-    # the impact is 10.1x (6307, 500 N) and 3.5x (6205, 50 N) the massless ball's; the massless
+    # measured (bench/realistic_events.py, 2 mm, 100 µm, 1500 rpm): the 5–20 kHz RMS of yp'' over
+    # the exit event is 8.9x (6307, 500 N) and 2.8x (6205, 50 N) the massless ball's; the massless
     # re-load is a smooth force rise, the ball with mass is struck by the trailing edge
     fs = 51200.0
     out = {}
@@ -384,7 +384,8 @@ def test_ball_inertia_labels_are_consistent():
         np.array(lab[k], dtype=float) for k in ("entry_onset_s", "contact_loss_s", "impact_s", "reload_s")
     )
     assert lab["n_passages"] > 40
-    assert np.all((e < lo) & (lo < im) & (im < re))
+    hard = np.array(lab["hardest_impact_s"], dtype=float)
+    assert np.all((e < lo) & (lo < im) & (im <= hard) & (hard < re))
     # loaded at the entry and at the exit: every opening is closed again
     changes = np.array(lab["n_contact_changes"])
     assert np.all(changes >= 2) and np.all(changes % 2 == 0)
