@@ -38,6 +38,8 @@ ball bridges the spall and its deepest travel is ``e(Δφd/2)`` at mid-spall (�
 
 What it implies in this model (measured in the report table of :mod:`simulator.realistic`)
 -----------------------------------------------------------------------------------------
+(For the massless ball of this module; :mod:`simulator.ball` gives the ball its radial inertia,
+the realistic path's default, and changes the exit: the free ball is struck by the trailing edge.)
 The ball is massless and follows the inner race, so its approach is ``δ0(φ) − u(ψ)`` with ``δ0`` the
 approach it would have on the healthy raceway. It unloads where ``u`` exceeds ``δ0`` (arc
 ≈ sqrt(2 r_eff δ0) past the leading edge, a fraction of a millimetre: δ0 ≈ 2–12 µm at 50 N–1 kN),

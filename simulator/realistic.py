@@ -16,62 +16,70 @@ The paper's model (Cui et al. 2016, Tables 2 and 3) stays the default of
 
 Event labels of every passage (seconds from the first output sample; ``null`` where absent):
 
-``entries_s`` (entry onset: the ball centre at the leading edge, x = 0), ``contact_loss_s`` (its
-approach δj first turns negative), ``impact_s`` (δj turns positive again after the loss: the exit
-impact), ``reload_s`` (the ball centre at the trailing edge, x = L: the depth allowance is back to
-zero and the ball carries its healthy share; identical to ``exits_s``), ``passage_t_ab_s`` (the
-kinematic Δφd/ωc of that passage, = exit − entry at the actual speed) and ``n_contact_changes``
-(sign changes of δj inside the spall; 2 for a clean loss-and-impact, 0 for a ball that never
-unloads, more if it chatters). Contact changes are found at the integration rate.
+``entries_s`` (entry onset: the ball centre at the leading edge, x = 0), ``contact_loss_s`` (the
+first contact that opens: the ball leaves the load path), ``impact_s`` (the exit impact: the first
+trailing-edge strike after the loss — ball with inertia, :mod:`simulator.ball` — or the massless
+ball's re-contact), ``hardest_impact_s`` (ball with inertia: the trailing-edge strike with the
+largest closing speed; the ball may bounce between the races after the first strike),
+``reload_s`` (the ball centre at the trailing edge, x = L: the depth allowance is back to zero and
+the ball carries its healthy share; identical to ``exits_s``), ``passage_t_ab_s`` (the kinematic
+Δφd/ωc of that passage, = exit − entry at the actual speed) and ``n_contact_changes`` (contacts
+opening or closing inside the spall: 2 for a clean loss and re-load, 0 for a ball that never
+unloads, more if it bounces). Contact changes are found at the integration rate (with the ball's
+sub-steps: ``event_times_rate_hz``). ``ball_inertia`` holds the ball's mass, contact stiffness and
+damping, centrifugal force and sub-steps (null for the massless ball).
 
-Measured event instants (``bench/realistic_events.py``: noise-free, 491.52 kHz internal rate,
-1500 rpm, defect at the load-zone centre, Table-1 masses and stiffnesses for both bearings, depth
-h = 50 µm; h = 1 mm gives the same rows because the ball does not reach the bottom of spalls this
-narrow). Times from the geometric entry (x = 0), as fractions of the kinematic T = Δφd/ωc; full
-re-load = geometric exit = 1 by definition. δ1 = the approach of the ball's direction in the static
-equilibrium of the bearing *without* that ball (at loss and at re-contact the ball carries no
-force), "pred" = the quasi-static prediction from δ1 (loss at ψ*, impact at Δφd − ψ*, with
-ψ* = :func:`simulator.defect.drop_angle_rad` (δ1)); "—" where the quasi-static ball would not
-unload (the simulated one may, because the shaft lags behind the unloading):
+Measured event instants (``bench/realistic_events.py``: noise-free, 51.2 kHz × 8 = 409.6 kHz
+internal rate plus the ball's sub-steps, 1500 rpm, depth 100 µm, defect at the load-zone centre,
+Table-1 masses and stiffnesses for both bearings). Times from the geometric entry (x = 0), as
+fractions of the kinematic T = Δφd/ωc, medians over the passages; full re-load = geometric exit = 1
+by definition (checked). In brackets: the massless ball of :mod:`simulator.defect`. "HF": RMS of the
+outer-race acceleration yp'' in 5–20 kHz over [impact − 0.1 ms, exit + 0.3 ms] against its RMS
+between passages (dB; noise-free, so only the ratio column compares the two models); "ratio": the
+ball with mass over the massless ball in that window; "—": the ball bridges the spall, no loss:
 
-| bearing | Fr N | L mm | T µs | δ1 µm | loss/T (pred) | imp/T (pred) | entry→imp µs | exit−imp µs (pred) |
-|---|---|---|---|---|---|---|---|---|
-| 6205 | 50 | 0.5 | 340.2 | 3.39 | 0.266 (0.360) | 0.695 (0.640) | 236.4 | 103.8 (122.4) |
-| 6205 | 50 | 1 | 680.5 | 3.39 | 0.133 (0.180) | 0.797 (0.820) | 542.5 | 137.9 (122.4) |
-| 6205 | 50 | 2 | 1361.3 | 3.39 | 0.067 (0.090) | 0.921 (0.910) | 1253.2 | 108.1 (122.4) |
-| 6205 | 50 | 4 | 2725.0 | 3.38 | 0.033 (0.045) | 0.954 (0.955) | 2600.3 | 124.7 (122.3) |
-| 6205 | 500 | 0.5 | 340.2 | 10.20 | — (—) | — (—) | — | — (—) |
-| 6205 | 500 | 1 | 680.5 | 10.20 | 0.261 (0.312) | 0.648 (0.688) | 441.2 | 239.2 (212.2) |
-| 6205 | 500 | 2 | 1361.3 | 10.19 | 0.131 (0.156) | 0.832 (0.844) | 1133.2 | 228.0 (212.2) |
-| 6205 | 500 | 4 | 2725.0 | 10.17 | 0.065 (0.078) | 0.922 (0.922) | 2511.7 | 213.3 (211.9) |
-| 6205 | 1000 | 0.5 | 340.2 | 15.30 | — (—) | — (—) | — | — (—) |
-| 6205 | 1000 | 1 | 680.5 | 15.30 | 0.342 (0.382) | 0.580 (0.618) | 394.4 | 286.1 (259.8) |
-| 6205 | 1000 | 2 | 1361.3 | 15.29 | 0.170 (0.191) | 0.792 (0.809) | 1078.8 | 282.5 (259.7) |
-| 6205 | 1000 | 4 | 2725.0 | 15.25 | 0.085 (0.095) | 0.901 (0.905) | 2455.6 | 269.4 (259.4) |
-| 6307 | 50 | 0.5 | 235.4 | 4.20 | 0.366 (—) | 0.619 (—) | 145.7 | 89.7 (—) |
-| 6307 | 50 | 1 | 470.8 | 4.20 | 0.183 (0.270) | 0.751 (0.730) | 353.4 | 117.4 (127.2) |
-| 6307 | 50 | 2 | 941.7 | 4.20 | 0.092 (0.135) | 0.849 (0.865) | 799.5 | 142.1 (127.2) |
-| 6307 | 50 | 4 | 1884.1 | 4.19 | 0.046 (0.068) | 0.927 (0.932) | 1746.9 | 137.1 (127.2) |
-| 6307 | 500 | 0.5 | 235.4 | 11.98 | — (—) | — (—) | — | — (—) |
-| 6307 | 500 | 1 | 470.8 | 11.98 | 0.366 (0.456) | 0.574 (0.544) | 270.4 | 200.4 (214.9) |
-| 6307 | 500 | 2 | 941.7 | 11.98 | 0.183 (0.228) | 0.785 (0.772) | 738.9 | 202.8 (214.8) |
-| 6307 | 500 | 4 | 1884.1 | 11.97 | 0.092 (0.114) | 0.897 (0.886) | 1689.8 | 194.2 (214.7) |
-| 6307 | 1000 | 0.5 | 235.4 | 17.81 | — (—) | — (—) | — | — (—) |
-| 6307 | 1000 | 1 | 470.8 | 17.81 | 0.479 (—) | 0.510 (—) | 240.0 | 230.8 (—) |
-| 6307 | 1000 | 2 | 941.7 | 17.80 | 0.239 (0.278) | 0.737 (0.722) | 693.6 | 248.1 (261.8) |
-| 6307 | 1000 | 4 | 1884.1 | 17.79 | 0.120 (0.139) | 0.869 (0.861) | 1636.5 | 247.6 (261.7) |
+| bearing | Fr N | L mm | T µs | loss/T | impact/T | hardest/T | exit−impact µs | changes | HF dB | ratio |
+|---|---|---|---|---|---|---|---|---|---|---|
+| 6205 | 50 | 0.5 | 340.2 | 0.260 | 0.589 (0.695) | 0.724 | 139.8 (103.8) | 6 | 55.5 (56.1) | 1.0 |
+| 6205 | 50 | 1 | 680.5 | 0.130 | 0.644 (0.797) | 0.767 | 242.2 (137.9) | 12 | 43.0 (42.0) | 1.0 |
+| 6205 | 50 | 2 | 1361.3 | 0.065 | 0.676 (0.921) | 0.808 | 440.8 (108.1) | 20 | 61.8 (52.8) | 2.8 |
+| 6205 | 50 | 4 | 2725.0 | 0.032 | 0.823 (0.954) | 0.921 | 483.6 (124.7) | 22 | 59.0 (52.6) | 1.9 |
+| 6205 | 500 | 0.5 | 340.2 | — | — (—) | — | — (—) | 0 | — (—) | — |
+| 6205 | 500 | 1 | 680.5 | 0.257 | 0.576 (0.648) | 0.652 | 288.4 (239.2) | 8 | 50.8 (50.4) | 1.0 |
+| 6205 | 500 | 2 | 1361.3 | 0.129 | 0.636 (0.832) | 0.790 | 495.5 (228.0) | 16 | 49.6 (44.5) | 1.6 |
+| 6205 | 500 | 4 | 2725.0 | 0.064 | 0.833 (0.922) | 0.917 | 455.5 (213.3) | 16 | 43.4 (37.6) | 1.4 |
+| 6205 | 1000 | 0.5 | 340.2 | — | — (—) | — | — (—) | 0 | — (—) | — |
+| 6205 | 1000 | 1 | 680.5 | 0.338 | 0.540 (0.580) | 0.575 | 312.9 (286.1) | 6 | 42.2 (42.5) | 0.9 |
+| 6205 | 1000 | 2 | 1361.3 | 0.168 | 0.609 (0.792) | 0.757 | 532.6 (282.5) | 16 | 47.8 (43.7) | 1.4 |
+| 6205 | 1000 | 4 | 2725.0 | 0.085 | 0.847 (0.901) | 0.903 | 417.7 (269.4) | 14 | 40.3 (39.6) | 1.0 |
+| 6307 | 50 | 0.5 | 235.4 | 0.348 | 0.556 (0.619) | 0.697 | 104.4 (89.7) | 4 | 58.0 (47.6) | 3.1 |
+| 6307 | 50 | 1 | 470.8 | 0.174 | 0.622 (0.751) | 0.731 | 178.0 (117.3) | 6 | 23.9 (27.6) | 3.1 |
+| 6307 | 50 | 2 | 941.7 | 0.087 | 0.656 (0.849) | 0.804 | 323.5 (142.1) | 12 | 47.7 (30.7) | 7.0 |
+| 6307 | 50 | 4 | 1884.1 | 0.043 | 0.676 (0.927) | 0.815 | 609.8 (137.1) | 21 | 53.3 (30.8) | 12.8 |
+| 6307 | 500 | 0.5 | 235.4 | — | — (—) | — | — (—) | 0 | — (—) | — |
+| 6307 | 500 | 1 | 470.8 | 0.357 | 0.541 (0.574) | 0.601 | 216.0 (200.4) | 4 | 20.2 (18.3) | 1.4 |
+| 6307 | 500 | 2 | 941.7 | 0.178 | 0.606 (0.785) | 0.691 | 371.0 (202.8) | 12 | 41.5 (22.7) | 8.9 |
+| 6307 | 500 | 4 | 1884.1 | 0.089 | 0.697 (0.897) | 0.870 | 570.0 (194.2) | 16 | 41.2 (26.2) | 5.6 |
+| 6307 | 1000 | 0.5 | 235.4 | — | — (—) | — | — (—) | 0 | — (—) | — |
+| 6307 | 1000 | 1 | 470.8 | 0.468 | 0.507 (0.510) | 0.507 | 232.2 (230.8) | 4 | 19.9 (19.8) | 1.0 |
+| 6307 | 1000 | 2 | 941.7 | 0.234 | 0.574 (0.737) | 0.653 | 400.7 (248.1) | 12 | 44.1 (25.3) | 9.9 |
+| 6307 | 1000 | 4 | 1884.1 | 0.117 | 0.730 (0.869) | 0.867 | 507.8 (247.6) | 14 | 44.1 (33.1) | 3.5 |
 
-Reading it: the exit impact comes a nearly size-independent time ψ*/ωc *before* the geometric exit
-(the arc over which the trailing edge lifts the ball back onto the healthy approach), so
-``entry→impact ≈ T − ψ*/ωc`` within ±0.03·T for L ≥ 2 mm (shaft dynamics); ψ* ≈ sqrt(2 r_eff δ1)
-/ sqrt(R(R − r)) grows with the load (≈ Fr^0.25 here): simulated 110–140 µs at 50 N, 195–240 µs at
-500 N, 250–290 µs at 1 kN at 1500 rpm (ψ* = 0.44°–0.93° of cage angle; it is an angle, so the time
-scales with 1/ωc). The contact loss comes 0.09–0.23 ms after the entry onset, earlier than the
-quasi-static ψ* (the shaft cannot follow the unloading at once). A ball bridges spalls narrower than
-sqrt(8 r_eff δ1) (0.6–1.1 mm at 0.5–1 kN) without unloading: no impact (the dynamic ball unloads a
-little below that width, e.g. the 6307 at 1 kN and 1 mm). With h = 10 µm the
-ball never unloads at 1 kN, and at 500 N it lands on the bottom (``bottom_contact_s``) and climbs
-the trailing edge in contact: no exit impact either. At 50 N every row unloads (δ1 = 3.4–4.2 µm).
+Reading it: the ball with mass leaves the load path where the massless one does (the loss is set by
+the approach and the leading edge), but then it is free: only its centrifugal force (0.16 N for the
+6205 at 1500 rpm, ∝ speed²) pulls it outwards, far less than the ~450 m/s² at which the raceway
+profile falls away under it, so it stays high in the spall and the trailing edge strikes it early:
+the first strike comes 0.2–0.25·T before the massless re-load for L ≥ 2 mm (exit − impact 0.3–0.6
+ms instead of 0.1–0.3 ms), and the ball then bounces between the races (12–22 contact changes)
+until it is squeezed back into the load path; the hardest blow comes after the first strike (0.65–
+0.92·T). So the entry-to-impact interval of this model is *not* T − ψ*/ωc (that is the massless
+ball's, H3's table): it depends on the speed (centrifugal fall) and the ball's mass, and a width
+mapping must say which event it measures. The 5–20 kHz content of the exit event grows 1.4–13×
+for spalls of 2–4 mm (more for the 6307's 11 g ball than for the 6205's 2 g), and not at all where
+the ball barely leaves the load path (L ≤ 1 mm at 0.5–1 kN). Noise-free, the exit event of both
+models stands 20–60 dB above the between-passage level of yp'' in 5–20 kHz: what hides it in a
+record is the noise at the project's SNR, whose power follows the record's (low-frequency) power.
+A ball bridges spalls narrower than sqrt(8 r_eff δ1) (0.6–1.1 mm at 0.5–1 kN) without unloading.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ examples:
       the raw model output at 983 kHz (no anti-alias filter)
   spall simulate --realistic --bearing 6205 --width-mm 2 --rpm 1200 --fs 51200 --samples 51200 \
       --oversample 8 --modes 3 --speed-fluctuation 0.005 --snr-db 0 --seed 3 --out real.npz
-      realistic path: finite ball in the spall (exit impact at the trailing edge), 3 random in-band
+      realistic path: finite ball with mass in the spall (struck by the trailing edge), 3 random in-band
       modes and a sensor resonance, 0.5 %% RMS slow speed fluctuation; the sidecar adds
       contact_loss_s, impact_s, reload_s, transfer_path, ... (see simulator.realistic)
   spall simulate --realistic --ball-path rectangle --no-transfer-path --width-mm 2 --out rect.csv
