@@ -4,8 +4,9 @@ Prints the median wall time per record (after compilation), pinned to one core, 
 
 * the paper's rig record (6307, 8192 samples at 15,360 Hz, ×32) on the default kernel and on the
   realistic kernel with the paper's rectangle and no transfer path (the profile kernel's overhead);
-* a realistic 6205 record (finite ball, 3 modes + sensor, 0.5 % speed fluctuation, 10 dB noise) of
-  1 s and 10 s at 51.2 kHz, oversample 8 (409.6 kHz internal rate);
+* a realistic 6205 record (finite ball with its radial inertia, 3 modes + sensor, 0.5 % speed
+  fluctuation, 10 dB noise) of 1 s and 10 s at 51.2 kHz, oversample 8 (409.6 kHz internal rate,
+  sub-steps inside the defect), and the 1 s record with the massless ball;
 * the first call in a fresh interpreter with an empty numba cache (compilation of the kernel).
 
 Run: ``PYTHONPATH=$PWD .venv/bin/python bench/bench_realistic.py [--repeat 3]``
@@ -61,16 +62,25 @@ def main(argv=None) -> int:
     real = {"bearing": "6205", "shaft_speed_hz": 20.0, "fs_hz": 51200.0, "oversample": 8, "snr_db": 10.0,
             "seed": 3, "realism": Realism(n_modes=3, speed_fluctuation=0.005)}  # fmt: skip
     simulate_record(**rig)
-    simulate_record(**rig, realism=Realism(ball_path=False, n_modes=None))
+    simulate_record(**rig, realism=Realism(ball_path=False, ball_inertia=False, n_modes=None))
+    simulate_record(**rig, realism=Realism(n_modes=None, ball_inertia=False))
     simulate_record(2e-3, n_samples=5120, **real)
     t = _median_time(lambda: simulate_record(**rig), args.repeat)
     print(f"rig record, paper's kernel: {t * 1e3:.0f} ms")
     t = _median_time(
-        lambda: simulate_record(**rig, realism=Realism(ball_path=False, n_modes=None)), args.repeat
+        lambda: simulate_record(**rig, realism=Realism(ball_path=False, ball_inertia=False, n_modes=None)),
+        args.repeat,
     )
     print(f"rig record, realistic kernel (rectangle, no transfer path): {t * 1e3:.0f} ms")
+    t = _median_time(
+        lambda: simulate_record(**rig, realism=Realism(n_modes=None, ball_inertia=False)), args.repeat
+    )
+    print(f"rig record, realistic kernel (massless finite ball, no transfer path): {t * 1e3:.0f} ms")
     t = _median_time(lambda: simulate_record(**rig, realism=Realism(n_modes=None)), args.repeat)
-    print(f"rig record, realistic kernel (finite ball, no transfer path): {t * 1e3:.0f} ms")
+    print(f"rig record, realistic kernel (finite ball with inertia, no transfer path): {t * 1e3:.0f} ms")
+    massless = {**real, "realism": Realism(n_modes=3, speed_fluctuation=0.005, ball_inertia=False)}
+    t = _median_time(lambda: simulate_record(2e-3, n_samples=51200, **massless), args.repeat)
+    print(f"realistic 6205, 1 s at 51.2 kHz (x8), massless ball: {t:.2f} s")
     for dur in (1, 10):
         t = _median_time(lambda dur=dur: simulate_record(2e-3, n_samples=51200 * dur, **real), args.repeat)
         print(f"realistic 6205, {dur} s at 51.2 kHz (x8): {t:.2f} s ({dur / t:.1f}x real time)")
