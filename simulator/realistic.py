@@ -356,7 +356,7 @@ def integrate(
         path._check_rate(fs_int)
     keep_all = path is not None
     inertia = realism.ball_inertia and defect_angle > 0
-    max_cross = (32 if inertia else 8) * len(ev.t_entry) + 64
+    max_cross = (64 if inertia else 8) * len(ev.t_entry) + 64
     args = (
         y0, p, h, n_steps, 0 if keep_all else i_out0, n_steps if keep_all else n_int,
         ev.ca0, ev.sa0, ev.beta0, ev.ev_t, ev.ev_ball, ev.ev_kind, ev.ev_c, ev.ev_s,

@@ -433,3 +433,34 @@ def test_ball_inertia_validation():
     with pytest.raises(ParameterError, match="contact_damping"):
         Realism(contact_damping=1.5)
     assert Realism(ball_path=False, ball_inertia=False).to_dict()["ball_inertia"] is False
+
+
+def _passage_contrast_db(rec, lab, band):
+    """Peak of the passage-averaged squared envelope in ``band`` over its level before the entry, dB."""
+    from scipy import signal as sps
+
+    fs = rec.fs_hz
+    y = sps.sosfiltfilt(sps.butter(4, list(band), btype="band", fs=fs, output="sos"), rec.signal)
+    env = np.abs(sps.hilbert(y)) ** 2
+    n0, n1 = int(1.5 * rec.t_ab_s * fs), int(1.6 * rec.t_ab_s * fs)
+    segs = [env[i - n0 : i + n1] for i in np.round(np.array(lab["entry_onset_s"]) * fs).astype(int)
+            if i - n0 >= 0 and i + n1 < env.size]  # fmt: skip
+    m = np.mean(segs, axis=0)
+    return 10 * math.log10(m.max() / np.median(m[: int(rec.t_ab_s * fs)]))
+
+
+def test_ball_inertia_lifts_the_hf_passage_envelope_like_real_recordings():
+    # HIT-SM MFS (shared/data/hit_sm_mfs/SOURCE.md): the passage-averaged squared envelope rises 30–36
+    # dB above the background, a weak entry then a strong exit impact. A 5° spall at 600 rpm, 100 N,
+    # 4 modes, 20 dB, 1.5 s: in 5–20 kHz the ball with mass rises 32.3 dB, the massless ball 12.6 dB
+    # (seeds 1–3: 28.5–32.9 dB vs 5.9–19.5 dB, difference 10.2–22.6 dB); in 1–20 kHz both are
+    # dominated by the 2–5 kHz re-load ringing (3 s records: 35 / 32 dB)
+    g = get_bearing("6205")
+    kw = {"bearing": g, "shaft_speed_hz": 10.0, "fs_hz": 51200.0, "n_samples": 76800, "oversample": 8,
+          "load_n": 100.0, "depth_m": 100e-6, "snr_db": 20.0, "seed": 3001, "slip": 0.01}  # fmt: skip
+    width = g.outer_race_diameter_m * math.sin(math.radians(5.0) / 2)
+    c = {}
+    for inertia in (True, False):
+        rec = simulate_record(width, **kw, realism=Realism(n_modes=4, ball_inertia=inertia))
+        c[inertia] = _passage_contrast_db(rec, sidecar_labels(rec), (5000.0, 20000.0))
+    assert c[True] > 25.0 and c[True] - c[False] > 10.0
