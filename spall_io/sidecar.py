@@ -78,6 +78,8 @@ def sidecar_labels(rec) -> dict:
             "stop_attenuation_db": acquisition.STOP_ATTENUATION_DB,
         },
         "model": rec.params.to_dict(),
+        # the realistic path's labels (simulator.realistic); absent on the paper's path
+        **(getattr(rec, "extra_labels", None) or {}),
     }
 
 
