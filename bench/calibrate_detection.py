@@ -1,0 +1,217 @@
+"""Regenerate the null table of the fault-detection test (diagnostics/detection_null.py), seeded.
+
+    PYTHONPATH=. .venv/bin/python bench/calibrate_detection.py            # writes the table
+    PYTHONPATH=. .venv/bin/python bench/calibrate_detection.py --check    # prints, writes nothing
+
+Two Monte-Carlo nulls of :func:`diagnostics.detection.comb_statistics` (the whole search: every
+kurtogram band above min_order·f, the slip window, the zero-padded grid):
+
+* noise: white and coloured (AR(2) resonance, 1/f) Gaussian noise, several rates and lengths —
+  the effective number of tests M of P(S_max > s) = 1 − (1 − 10^−s)^M per fault type, from the
+  empirical 90 % quantile of S_max, the largest M over the conditions (conservative);
+* healthy: simulated healthy bearings (varying compliance, width 0) over bearing, speed, load,
+  resonance, rate, length, slip and SNR (noise-free included), with and without shaft and gear-mesh
+  harmonics; the quantiles of log10 Z_max per fault type.
+
+The real healthy recordings are NOT used here (they are the check: tests/test_detection_realdata.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from diagnostics.detection import DetectionSettings, comb_statistics  # noqa: E402
+from diagnostics.faults import FAULT_TYPES  # noqa: E402
+from simulator import simulate_record  # noqa: E402
+from simulator.bearing import get_bearing  # noqa: E402
+
+MASTER_SEED = 20261216
+N_NOISE = 60  # records per noise condition
+N_HEALTHY = 640
+#: exceedance probabilities at which the healthy quantiles are stored (1 = the smallest value)
+EXCEEDANCE = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.007, 0.005, 0.003)
+NOISE_CONDITIONS = [  # (kind, fs_hz, n_samples, shaft_hz, bearing)
+    ("white", 15360.0, 8192, 25.0, "6307"),
+    ("white", 15360.0, 4096, 20.0, "6307"),
+    ("white", 12000.0, 16384, 29.95, "6205"),
+    ("white", 51200.0, 16384, 20.0, "6205"),
+    ("ar2", 15360.0, 8192, 25.0, "6307"),
+    ("ar2", 48828.0, 16384, 25.0, "mfpt"),
+    ("pink", 15360.0, 8192, 30.0, "6307"),
+    ("pink", 12000.0, 8192, 29.95, "6205"),
+]
+
+
+def _noise(kind, n, fs, rng):
+    w = rng.standard_normal(n)
+    if kind == "white":
+        return w
+    if kind == "ar2":  # a resonance at a random frequency, Q ~ 10-30
+        f = rng.uniform(0.1, 0.4) * fs
+        r = 1.0 - math.pi * f / fs / rng.uniform(10, 30)
+        a1, a2 = -2 * r * math.cos(2 * math.pi * f / fs), r * r
+        from scipy.signal import lfilter
+
+        return lfilter([1.0], [1.0, a1, a2], w)
+    spec = np.fft.rfft(w)  # pink: 1/f power
+    f = np.arange(spec.size, dtype=float)
+    f[0] = 1.0
+    return np.fft.irfft(spec / np.sqrt(f), n=n)
+
+
+def _noise_job(args):
+    kind, fs, n, fr, bearing, seed = args
+    rng = np.random.default_rng(seed)
+    ff = get_bearing(bearing).fault_frequencies_hz(fr)
+    c = comb_statistics(_noise(kind, n, fs, rng), fs, fault_frequencies_hz=ff, settings=DetectionSettings())
+    return {k: c[k].score for k in FAULT_TYPES}
+
+
+def _healthy_condition(rng):
+    bearing = str(rng.choice(["6307", "6205", "mfpt"]))
+    fs, n = [(15360.0, 8192), (15360.0, 4096), (12000.0, 8192), (25600.0, 16384), (15360.0, 16384)][
+        rng.integers(5)]
+    rpm = float(rng.uniform(600, 2400))
+    res = float(rng.choice([15000.0, 3500.0, 2500.0, 5000.0]))
+    if res > 0.45 * fs and res < 15000.0:
+        res = 0.3 * fs
+    snr = [None, None, 30.0, 20.0, 10.0, 0.0, -10.0][rng.integers(7)]
+    return dict(
+        bearing=bearing, fs_hz=fs, n_samples=n, shaft_speed_hz=rpm / 60.0, resonance_hz=res,
+        load_n=float(rng.choice([700.0, 1000.0, 1500.0, 2000.0])), slip=float(rng.choice([0.0, 0.01, 0.02])),
+        snr_db=snr, lines=bool(rng.random() < 0.3),
+    )
+
+
+def _healthy_job(args):
+    cond, seed = args
+    rng = np.random.default_rng(seed)
+    kw = {k: v for k, v in cond.items() if k != "lines"}
+    kw["oversample"] = max(2, math.ceil(1.05e5 / kw["fs_hz"]))
+    rec = simulate_record(0.0, seed=int(rng.integers(2**31)), **kw)
+    x = np.asarray(rec.signal, float)
+    fr = kw["shaft_speed_hz"]
+    if cond["lines"]:  # shaft harmonics and an amplitude-modulated gear mesh (deterministic lines)
+        t = np.arange(x.size) / kw["fs_hz"]
+        rms = float(np.std(x))
+        for k in range(1, 6):
+            x = x + rms * rng.uniform(0.1, 2.0) / k * np.cos(2 * np.pi * k * fr * t + rng.uniform(0, 2 * np.pi))
+        teeth = int(rng.integers(17, 90))
+        if teeth * fr < 0.45 * kw["fs_hz"]:
+            mod = 1 + 0.3 * np.cos(2 * np.pi * fr * t) + 0.1 * np.cos(4 * np.pi * fr * t + 1.0)
+            x = x + rms * rng.uniform(0.2, 2.0) * mod * np.cos(2 * np.pi * teeth * fr * t)
+    ff = get_bearing(kw["bearing"]).fault_frequencies_hz(fr)
+    c = comb_statistics(x, kw["fs_hz"], fault_frequencies_hz=ff, settings=DetectionSettings())
+    return {k: c[k].effect for k in FAULT_TYPES}, {k: c[k].score for k in FAULT_TYPES}, cond
+
+
+def calibrate(workers: int = 2):
+    ss = np.random.SeedSequence(MASTER_SEED)
+    s_noise, s_healthy = ss.spawn(2)
+    noise_jobs = []
+    for cond, child in zip(NOISE_CONDITIONS, s_noise.spawn(len(NOISE_CONDITIONS)), strict=True):
+        noise_jobs += [(*cond, c) for c in child.spawn(N_NOISE)]
+    cond_rng = np.random.default_rng(s_healthy.spawn(1)[0])
+    healthy_jobs = [(_healthy_condition(cond_rng), c) for c in s_healthy.spawn(N_HEALTHY + 1)[1:]]
+    with ProcessPoolExecutor(workers) as ex:
+        noise = list(ex.map(_noise_job, noise_jobs, chunksize=8))
+        healthy = list(ex.map(_healthy_job, healthy_jobs, chunksize=8))
+    m_eff = {}
+    for k in FAULT_TYPES:
+        ms = []
+        for i in range(len(NOISE_CONDITIONS)):
+            s = np.array([r[k] for r in noise[i * N_NOISE : (i + 1) * N_NOISE]])
+            s90 = float(np.quantile(s, 0.9))
+            ms.append(math.log(0.9) / math.log1p(-(10.0 ** -s90)) if s90 > 0 else 1.0)
+        m_eff[k] = max(1.0, max(ms))
+    quant = {}
+    for k in FAULT_TYPES:
+        z = np.array([h[0][k] for h in healthy])
+        lz = np.log10(np.maximum(z, 1e-12))
+        quant[k] = tuple(round(float(np.quantile(lz, 1.0 - e)), 4) for e in EXCEEDANCE)
+    return m_eff, quant, noise, healthy
+
+
+def _commit():
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def write_table(m_eff, quant, path: Path, elapsed: float):
+    s = DetectionSettings()
+    lines = [
+        '"""Null table of the fault-detection test — GENERATED by bench/calibrate_detection.py; do not edit.',
+        "",
+        "Regenerate (seeded, reproducible): ``PYTHONPATH=. python bench/calibrate_detection.py``.",
+        '"""',
+        "",
+        "PROVENANCE = {",
+        '    "script": "bench/calibrate_detection.py",',
+        f'    "master_seed": {MASTER_SEED},',
+        f'    "generated": "{datetime.date.today().isoformat()}",',
+        f'    "commit": "{_commit()}",',
+        f'    "seconds": {elapsed:.0f},',
+        f'    "settings": {s.to_dict()!r},',
+        f'    "noise": "{N_NOISE} records each of {len(NOISE_CONDITIONS)} conditions (white, AR(2) resonance, 1/f;'
+        ' 4096-16384 points, 12-51.2 kHz)",',
+        f'    "healthy": "{N_HEALTHY} simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance'
+        ' 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with'
+        ' shaft harmonics and an amplitude-modulated gear mesh)",',
+        "}",
+        "",
+        "#: effective number of independent tests M of the band x frequency search, per fault type",
+        f"NOISE_TESTS = {{{', '.join(f'{k!r}: {v:.1f}' for k, v in m_eff.items())}}}",
+        "",
+        "#: exceedance probabilities of the stored healthy quantiles (decreasing)",
+        f"HEALTHY_EXCEEDANCE = {EXCEEDANCE!r}",
+        f"HEALTHY_N = {{{', '.join(f'{k!r}: {N_HEALTHY}' for k in m_eff)}}}",
+        "#: log10 Z_max at those exceedances, per fault type (increasing)",
+        "HEALTHY_LOG10_Z = {",
+        *[f"    {k!r}: {v!r}," for k, v in quant.items()],
+        "}",
+        "",
+    ]
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines))
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--check", action="store_true", help="print the table, do not write it")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    m_eff, quant, noise, healthy = calibrate(args.workers)
+    elapsed = time.perf_counter() - t0
+    print(f"calibrated in {elapsed:.0f} s")
+    print("noise M_eff:", {k: round(v, 1) for k, v in m_eff.items()})
+    for k, v in quant.items():
+        print(f"healthy log10 Z {k}:", v)
+    top = sorted(healthy, key=lambda h: -h[0]["outer_race"])[:8]
+    for z, sc, cond in top:
+        print(f"  top OR Z={z['outer_race']:.3g} S={sc['outer_race']:.0f} {cond}")
+    if not args.check:
+        write_table(m_eff, quant, ROOT / "diagnostics" / "detection_null.py", elapsed)
+        print("wrote diagnostics/detection_null.py")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
