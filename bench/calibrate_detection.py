@@ -6,12 +6,14 @@
 Two Monte-Carlo nulls of :func:`diagnostics.detection.comb_statistics` (the whole search: every
 kurtogram band above min_order·f, the slip window, the zero-padded grid):
 
-* noise: white and coloured (AR(2) resonance, 1/f) Gaussian noise, several rates and lengths —
-  the effective number of tests M of P(S_max > s) = 1 − (1 − 10^−s)^M per fault type, from the
-  empirical 90 % quantile of S_max, the largest M over the conditions (conservative);
+* noise: white and coloured (AR(2) resonance, 1/f) Gaussian noise, several rates and lengths, half
+  of the records with shaft harmonics and an amplitude-modulated gear mesh added — the effective
+  number of tests M of P(S_max > s) = 1 − (1 − 10^−s)^M per fault type (from the empirical 90 %
+  quantile of S_max on the pure-noise records, the largest M over the conditions: conservative),
+  and the quantiles of log10 Z_tot;
 * healthy: simulated healthy bearings (varying compliance, width 0) over bearing, speed, load,
   resonance, rate, length, slip and SNR (noise-free included), with and without shaft and gear-mesh
-  harmonics; the quantiles of log10 Z_max per fault type.
+  harmonics; the quantiles of log10 Z_vc per fault type.
 
 The real healthy recordings are NOT used here (they are the check: tests/test_detection_realdata.py).
 """
@@ -72,12 +74,29 @@ def _noise(kind, n, fs, rng):
     return np.fft.irfft(spec / np.sqrt(f), n=n)
 
 
+def _add_lines(x, fs, fr, rng):
+    """Shaft harmonics and an amplitude-modulated gear mesh (deterministic lines), relative to x's RMS."""
+    t = np.arange(x.size) / fs
+    rms = float(np.std(x))
+    for k in range(1, 6):
+        x = x + rms * rng.uniform(0.1, 2.0) / k * np.cos(2 * np.pi * k * fr * t + rng.uniform(0, 2 * np.pi))
+    teeth = int(rng.integers(17, 90))
+    if teeth * fr < 0.45 * fs:
+        mod = 1 + 0.3 * np.cos(2 * np.pi * fr * t) + 0.1 * np.cos(4 * np.pi * fr * t + 1.0)
+        x = x + rms * rng.uniform(0.2, 2.0) * mod * np.cos(2 * np.pi * teeth * fr * t)
+    return x
+
+
 def _noise_job(args):
     kind, fs, n, fr, bearing, seed = args
     rng = np.random.default_rng(seed)
     ff = get_bearing(bearing).fault_frequencies_hz(fr)
-    c = comb_statistics(_noise(kind, n, fs, rng), fs, fault_frequencies_hz=ff, settings=DetectionSettings())
-    return {k: c[k].score for k in FAULT_TYPES}
+    x = _noise(kind, n, fs, rng)
+    lines = bool(rng.random() < 0.5)
+    if lines:
+        x = _add_lines(x, fs, fr, rng)
+    c = comb_statistics(x, fs, fault_frequencies_hz=ff, settings=DetectionSettings())
+    return lines, {k: c[k].score for k in FAULT_TYPES}, {k: c[k].effect_total for k in FAULT_TYPES}
 
 
 def _healthy_condition(rng):
@@ -104,18 +123,12 @@ def _healthy_job(args):
     rec = simulate_record(0.0, seed=int(rng.integers(2**31)), **kw)
     x = np.asarray(rec.signal, float)
     fr = kw["shaft_speed_hz"]
-    if cond["lines"]:  # shaft harmonics and an amplitude-modulated gear mesh (deterministic lines)
-        t = np.arange(x.size) / kw["fs_hz"]
-        rms = float(np.std(x))
-        for k in range(1, 6):
-            x = x + rms * rng.uniform(0.1, 2.0) / k * np.cos(2 * np.pi * k * fr * t + rng.uniform(0, 2 * np.pi))
-        teeth = int(rng.integers(17, 90))
-        if teeth * fr < 0.45 * kw["fs_hz"]:
-            mod = 1 + 0.3 * np.cos(2 * np.pi * fr * t) + 0.1 * np.cos(4 * np.pi * fr * t + 1.0)
-            x = x + rms * rng.uniform(0.2, 2.0) * mod * np.cos(2 * np.pi * teeth * fr * t)
+    if cond["lines"]:
+        x = _add_lines(x, kw["fs_hz"], fr, rng)
     ff = get_bearing(kw["bearing"]).fault_frequencies_hz(fr)
     c = comb_statistics(x, kw["fs_hz"], fault_frequencies_hz=ff, settings=DetectionSettings())
-    return {k: c[k].effect for k in FAULT_TYPES}, {k: c[k].score for k in FAULT_TYPES}, cond
+    return ({k: c[k].effect_vc for k in FAULT_TYPES}, {k: c[k].effect_total for k in FAULT_TYPES},
+            {k: c[k].score for k in FAULT_TYPES}, cond)
 
 
 def calibrate(workers: int = 2):
@@ -133,33 +146,39 @@ def calibrate(workers: int = 2):
     for k in FAULT_TYPES:
         ms = []
         for i in range(len(NOISE_CONDITIONS)):
-            s = np.array([r[k] for r in noise[i * N_NOISE : (i + 1) * N_NOISE]])
+            s = np.array([r[1][k] for r in noise[i * N_NOISE : (i + 1) * N_NOISE] if not r[0]])
             s90 = float(np.quantile(s, 0.9))
             ms.append(math.log(0.9) / math.log1p(-(10.0 ** -s90)) if s90 > 0 else 1.0)
         m_eff[k] = max(1.0, max(ms))
-    quant = {}
-    for k in FAULT_TYPES:
-        z = np.array([h[0][k] for h in healthy])
-        lz = np.log10(np.maximum(z, 1e-12))
-        quant[k] = tuple(round(float(np.quantile(lz, 1.0 - e)), 4) for e in EXCEEDANCE)
-    return m_eff, quant, noise, healthy
+
+    def quantiles(values):
+        lz = np.log10(np.maximum(np.asarray(values, float), 1e-12))
+        return tuple(round(float(np.quantile(lz, 1.0 - e)), 4) for e in EXCEEDANCE)
+
+    q_tot = {k: quantiles([r[2][k] for r in noise]) for k in FAULT_TYPES}
+    q_vc = {k: quantiles([h[0][k] for h in healthy]) for k in FAULT_TYPES}
+    return m_eff, q_tot, q_vc, noise, healthy
 
 
 def _commit():
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True,
                               check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
 
-def write_table(m_eff, quant, path: Path, elapsed: float):
+def write_table(m_eff, q_tot, q_vc, path: Path, elapsed: float):
     s = DetectionSettings()
     lines = [
         '"""Null table of the fault-detection test — GENERATED by bench/calibrate_detection.py; do not edit.',
         "",
+        "Long lines: generated data (ruff E501 off for this file).",
+        "",
         "Regenerate (seeded, reproducible): ``PYTHONPATH=. python bench/calibrate_detection.py``.",
         '"""',
+        "# ruff: noqa: E501",
         "",
         "PROVENANCE = {",
         '    "script": "bench/calibrate_detection.py",',
@@ -168,22 +187,31 @@ def write_table(m_eff, quant, path: Path, elapsed: float):
         f'    "commit": "{_commit()}",',
         f'    "seconds": {elapsed:.0f},',
         f'    "settings": {s.to_dict()!r},',
-        f'    "noise": "{N_NOISE} records each of {len(NOISE_CONDITIONS)} conditions (white, AR(2) resonance, 1/f;'
-        ' 4096-16384 points, 12-51.2 kHz)",',
-        f'    "healthy": "{N_HEALTHY} simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance'
-        ' 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with'
+        f'    "noise": "{N_NOISE} records each of {len(NOISE_CONDITIONS)} conditions (white, AR(2) resonance,'
+        ' 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",',
+        f'    "healthy": "{N_HEALTHY} simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N,'
+        ' resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at'
+        ' 12-25.6 kHz;'
+        ' 30 % with'
         ' shaft harmonics and an amplitude-modulated gear mesh)",',
         "}",
         "",
         "#: effective number of independent tests M of the band x frequency search, per fault type",
         f"NOISE_TESTS = {{{', '.join(f'{k!r}: {v:.1f}' for k, v in m_eff.items())}}}",
         "",
-        "#: exceedance probabilities of the stored healthy quantiles (decreasing)",
-        f"HEALTHY_EXCEEDANCE = {EXCEEDANCE!r}",
-        f"HEALTHY_N = {{{', '.join(f'{k!r}: {N_HEALTHY}' for k in m_eff)}}}",
-        "#: log10 Z_max at those exceedances, per fault type (increasing)",
-        "HEALTHY_LOG10_Z = {",
-        *[f"    {k!r}: {v!r}," for k, v in quant.items()],
+        "#: exceedance probabilities of the stored quantiles (decreasing; 1 = the smallest value)",
+        f"EXCEEDANCE = {EXCEEDANCE!r}",
+        "",
+        "#: log10 of Z_tot_max on Gaussian noise (+ shaft/mesh lines) at those exceedances, per fault type",
+        f"NOISE_LOG10_ZTOT_N = {len(NOISE_CONDITIONS) * N_NOISE}",
+        "NOISE_LOG10_ZTOT = {",
+        *[f"    {k!r}: {v!r}," for k, v in q_tot.items()],
+        "}",
+        "",
+        "#: log10 of Z_vc_max on simulated healthy bearings at those exceedances, per fault type",
+        f"HEALTHY_LOG10_ZVC_N = {N_HEALTHY}",
+        "HEALTHY_LOG10_ZVC = {",
+        *[f"    {k!r}: {v!r}," for k, v in q_vc.items()],
         "}",
         "",
     ]
@@ -198,17 +226,17 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    m_eff, quant, noise, healthy = calibrate(args.workers)
+    m_eff, q_tot, q_vc, _noise_rows, healthy = calibrate(args.workers)
     elapsed = time.perf_counter() - t0
     print(f"calibrated in {elapsed:.0f} s")
     print("noise M_eff:", {k: round(v, 1) for k, v in m_eff.items()})
-    for k, v in quant.items():
-        print(f"healthy log10 Z {k}:", v)
-    top = sorted(healthy, key=lambda h: -h[0]["outer_race"])[:8]
-    for z, sc, cond in top:
-        print(f"  top OR Z={z['outer_race']:.3g} S={sc['outer_race']:.0f} {cond}")
+    for k in FAULT_TYPES:
+        print(f"{k}: noise log10 Z_tot", q_tot[k], "\n    healthy log10 Z_vc", q_vc[k])
+    for zvc, ztot, sc, cond in sorted(healthy, key=lambda h: -h[0]["outer_race"])[:6]:
+        print(f"  top healthy OR Z_vc={zvc['outer_race']:.3g} Z_tot={ztot['outer_race']:.3g} "
+              f"S={sc['outer_race']:.0f} {cond}")
     if not args.check:
-        write_table(m_eff, quant, ROOT / "diagnostics" / "detection_null.py", elapsed)
+        write_table(m_eff, q_tot, q_vc, ROOT / "diagnostics" / "detection_null.py", elapsed)
         print("wrote diagnostics/detection_null.py")
     return 0
 

@@ -3,33 +3,39 @@
 A localised fault makes an impact (a force step) at every roller passage; the impacts excite the
 structure's resonances far above the fault frequency, and the energy in such a band is modulated
 at the fault frequency (Randall & Antoni, MSSP 25 (2011) 485–520, Sec. 2 and 5). A healthy bearing
-is not silent: the rollers passing through the load zone make a *varying-compliance* vibration at
-the ball-pass frequency (Sawalhi & Randall, MSSP 22 (2008) 1924–1951, Sec. 2) — a smooth, strong,
-low-frequency periodic vibration, which is BPFO. Its harmonics, and the modes it drives, carry
-the same BPFO comb in their squared envelope; only *how much* of the record's power sits in the
-modulated high-frequency bursts tells the two apart. A significance test against noise alone
-(how unlikely is the comb under stationary Gaussian noise) therefore cannot be the decision:
-on a quiet healthy record it is arbitrarily significant. The test here has two parts.
+is not silent: the rollers passing through the load zone make a *varying-compliance* (VC)
+vibration at the ball-pass frequency (Sawalhi & Randall, MSSP 22 (2008) 1924–1951), a strong
+low-frequency periodic vibration at BPFO; in the 5-DOF model the rollers entering the load zone
+also drive the resonances, so a quiet healthy record carries the BPFO comb in every band's squared
+envelope. A significance test against noise alone cannot be the decision: on a quiet healthy
+record it is arbitrarily significant. Here a comb is called only when three statistics of the
+strongest band all exceed their null quantile at the false-alarm probability ``α``:
 
-1. **Noise part.** In every band of the kurtogram tree above ``min_order · f`` (the band where the
-   varying-compliance response itself lives is not searched), the comb's noise-only score
-   ``S = −log10 p_Fisher`` (:func:`diagnostics.faults.harmonic_evidence`: SES bins of Gaussian
-   noise over the local median are Rayleigh, the harmonics Fisher-combined). The band and the
-   frequency search (slip window, sub-bin grid) make the largest ``S`` of a record a maximum of
-   many correlated tests; its null is ``P(S_max > s) = 1 − (1 − 10^(−s))^M`` with the effective
-   number of tests ``M`` calibrated by Monte-Carlo on white and coloured Gaussian noise
-   (:mod:`diagnostics.detection_table`).
-2. **Healthy part.** The effect size ``Z = (1/H) Σ_h (A_h − m_h)₊ / σ²``: the SES line amplitude
-   ``A_h`` of harmonic ``h`` in the band, less its local noise median ``m_h`` (the noise's own
-   contribution), as a fraction of the record's mean power ``σ²`` — the share of the record's power
-   that is modulated at the fault frequency in that band. Its null distribution (the largest
-   ``Z`` over the allowed bands) is calibrated by Monte-Carlo on simulated healthy bearings
-   (varying compliance, with and without noise, over speed, load, resonance, bearing, rate and
-   length) and shaft/mesh harmonics; the threshold is its ``1 − α`` quantile.
+* ``S`` — noise significance. In every band of the kurtogram tree whose lower edge is above
+  ``f_vc = min_order · BPFO`` (the VC region itself is not searched), the comb's Fisher-combined
+  noise-only score ``S = −log10 p`` (:func:`diagnostics.faults.harmonic_evidence`: SES bins of
+  Gaussian noise over their local median are Rayleigh). The band and frequency search make the
+  record's largest ``S`` a maximum of many correlated tests; its null is
+  ``P(S_max > s) = 1 − (1 − 10^(−s))^M`` with the effective number of tests ``M`` calibrated by
+  Monte-Carlo on white and coloured Gaussian noise.
+* ``Z_tot`` — modulated share of the record's power. ``A_h`` is the power of the SES line of
+  harmonic ``h`` summed over its slip window (so a line smeared by speed fluctuation keeps its
+  power), less the Rayleigh noise expectation ``med²/ln 2`` per bin, over the Hann ENBW, square
+  rooted: an unbiased line amplitude (a band whose squared envelope is ``P·(1 + m cos 2πft)`` gives
+  ``P·m``). ``Z_tot = (1/H) Σ_h A_h / σ²``, ``σ²`` the record's mean power. Null: Gaussian noise
+  (white, coloured) with shaft harmonics and an amplitude-modulated gear mesh.
+* ``Z_vc`` — modulated power against the VC vibration: ``(1/H) Σ_h A_h / P_vc``, ``P_vc`` the
+  power of the lines ``k·BPFO < f_vc`` of the raw spectrum (floor removed). A healthy bearing's
+  modulation is driven by its own VC, so ``Z_vc`` is bounded on healthy bearings whatever the
+  noise; a spall adds impacts without a matching VC line. Null: simulated healthy bearings (width
+  0) over bearing, speed, load, resonance, rate, length, slip and SNR (noise-free included), with
+  and without shaft and gear-mesh lines.
 
-A comb is detected when both parts reject at level ``α`` (an intersection–union test: the p-value is
-the larger of the two, and the false-alarm probability per record is at most ``α`` under either
-null). The fault statistic reported is ``Z`` of the strongest comb, with its threshold and p-value.
+The p-value of a comb is the largest of the three (an intersection–union test: the false-alarm
+probability is at most ``α`` under each null). The reported ``fault_statistic`` is the smallest of
+the three statistic-to-threshold ratios (≥ 1: detected), so its threshold is 1. The stored null
+table (:mod:`diagnostics.detection_null`) is regenerated, seeded, by
+``bench/calibrate_detection.py``; the real healthy recordings are the check, not the calibration.
 """
 
 from __future__ import annotations
@@ -45,9 +51,9 @@ from diagnostics.kurtogram import _check_levels, _filter_bank
 from spall.errors import ParameterError
 
 __all__ = [
-    "DetectionSettings",
     "CombEvidence",
     "Detection",
+    "DetectionSettings",
     "comb_statistics",
     "detect_fault",
 ]
@@ -59,43 +65,42 @@ class DetectionSettings:
 
     Attributes
     ----------
-    false_alarm : float in (0, 0.5]
-        Per-record false-alarm probability of the decision (default 1 %).
-    n_harmonics : int
+    false_alarm : float in [0.003, 0.5]
+        Per-record false-alarm probability of the decision (default 1 %); the stored healthy
+        quantiles reach 0.3 %.
+    n_harmonics : int in [2, 10]
         Harmonics ``h·f`` combined (the calibration used 3).
-    slip_tolerance : float
+    slip_tolerance : float in [0, 0.1]
         Relative search half-width of each harmonic (the calibration used 0.02).
-    min_order : float
-        Bands whose lower edge is below ``min_order · f`` are not searched: that is where the
-        varying-compliance vibration and its directly forced response live.
+    min_order : float in [5, 200]
+        ``f_vc = min_order · BPFO``: bands below it are not searched and the VC lines below it
+        normalise ``Z_vc`` (the calibration used 20).
     """
 
     false_alarm: float = 0.01
     n_harmonics: int = 3
     slip_tolerance: float = 0.02
     min_order: float = 20.0
-    normalise: str = "low"
-
-    def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order",
-                                              "normalise")}
 
     def __post_init__(self):
-        if not (isinstance(self.false_alarm, int | float) and 0.0 < self.false_alarm <= 0.5):
+        if not (isinstance(self.false_alarm, int | float) and 0.003 <= self.false_alarm <= 0.5):
             raise ParameterError(
-                f"false_alarm={self.false_alarm!r} must be in (0, 0.5] (a probability per record; 0.01 is "
-                "the default)"
+                f"false_alarm={self.false_alarm!r} must be in [0.003, 0.5] (a probability per record; "
+                "0.01 is the default; smaller values need a larger calibration, bench/calibrate_detection.py)"
             )
         if isinstance(self.n_harmonics, bool) or not isinstance(self.n_harmonics, int) or not (
             2 <= self.n_harmonics <= 10
         ):
-            raise ParameterError(f"n_harmonics={self.n_harmonics!r} must be an int in [2, 10] (3 is the default)")
+            raise ParameterError(
+                f"n_harmonics={self.n_harmonics!r} must be an int in [2, 10] (3 is the default)")
         if not (isinstance(self.slip_tolerance, int | float) and 0.0 <= self.slip_tolerance <= 0.1):
-            raise ParameterError(f"slip_tolerance={self.slip_tolerance!r} must be in [0, 0.1] (0.02 is the default)")
-        if self.normalise not in ("low", "total"):
-            raise ParameterError(f"normalise={self.normalise!r}; choose 'low' (the default) or 'total'")
-        if not (isinstance(self.min_order, int | float) and 1.0 <= self.min_order <= 200.0):
-            raise ParameterError(f"min_order={self.min_order!r} must be in [1, 200] (20 is the default)")
+            raise ParameterError(
+                f"slip_tolerance={self.slip_tolerance!r} must be in [0, 0.1] (0.02 is the default)")
+        if not (isinstance(self.min_order, int | float) and 5.0 <= self.min_order <= 200.0):
+            raise ParameterError(f"min_order={self.min_order!r} must be in [5, 200] (20 is the default)")
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order")}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -107,62 +112,77 @@ class CombEvidence:
     fault_type : str
     frequency_hz : float
         Nominal comb frequency searched, Hz.
-    effect : float
-        ``Z``: the largest modulated-power share over the bands (dimensionless, ≥ 0).
-    effect_band_hz : (float, float) or None
-        Band of that ``Z``.
     score : float
         ``S``: the largest noise-only score (−log10 p) over the bands.
+    effect_total : float
+        ``Z_tot``: the largest modulated share of the record's power over the bands.
+    effect_vc : float
+        ``Z_vc``: the same modulated power over the VC line power.
+    band_hz : (float, float) or None
+        Band of the largest modulated power.
     n_bands : int
-        Bands searched (0: no band above ``min_order · f`` holds the comb).
+        Bands searched (0: no band above ``f_vc`` holds the comb).
     """
 
     fault_type: str
     frequency_hz: float
-    effect: float
-    effect_band_hz: tuple | None
     score: float
+    effect_total: float
+    effect_vc: float
+    band_hz: tuple | None
     n_bands: int
 
     def to_dict(self) -> dict:
         return {
             "fault_type": self.fault_type,
             "frequency_hz": self.frequency_hz,
-            "effect": self.effect,
-            "effect_band_hz": None if self.effect_band_hz is None else list(self.effect_band_hz),
             "score": self.score,
+            "effect_total": self.effect_total,
+            "effect_vc": self.effect_vc,
+            "band_hz": None if self.band_hz is None else list(self.band_hz),
             "n_bands": self.n_bands,
         }
 
 
-def _line_power(xc, fs, f_max):
-    """Power of the discrete (periodic) content of ``xc`` below ``f_max``: the broadband floor removed.
-
-    Hann-windowed periodogram bins in ``(0, f_max)`` less their median (the noise floor: lines are
-    sparse, so the median is the floor's level), summed; in the units of ``mean(xc²)``.
-    """
+def _periodogram(xc):
+    """One-sided Hann periodogram scaled so its sum is ≈ ``mean(xc²)``."""
     n = xc.size
     win = np.hanning(n)
     p = np.abs(sfft.rfft(xc * win)) ** 2
-    p *= 2.0 / (n * np.sum(win**2))  # one-sided: sum(p) ≈ mean(xc²)
-    k = max(2, min(int(f_max * n / fs), p.size - 1))
-    band = p[1:k]
-    return float(np.sum(np.maximum(band - np.median(band), 0.0)))
+    return p * (2.0 / (n * np.sum(win**2)))
+
+
+def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
+    """Power of the varying-compliance lines ``k·f_vc_hz < f_max`` in the periodogram ``p``.
+
+    Each line is summed over its slip window (± slip·k·f + 2 bins) less the broadband floor under
+    it (the median of the bins below ``f_max``: lines are sparse, so the median is the floor).
+    """
+    k_max = max(2, min(int(f_max / df), p.size - 1))
+    floor = float(np.median(p[1:k_max]))
+    c = np.concatenate([[0.0], np.cumsum(p)])
+    total = 0.0
+    for k in range(1, int(f_max / f_vc_hz) + 1):
+        fk = k * f_vc_hz
+        half = slip_tolerance * fk + 2 * df
+        a, b = max(math.floor((fk - half) / df), 1), min(math.ceil((fk + half) / df), p.size - 1)
+        total += max(c[b + 1] - c[a] - (b - a + 1) * floor, 0.0)
+    return total
 
 
 def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettings | None = None,
                     n_levels: int | None = None) -> dict[str, CombEvidence]:
-    """``Z`` and ``S`` of every fault comb, maximised over the kurtogram bands above ``min_order · f``.
+    """``S``, ``Z_tot`` and ``Z_vc`` of every fault comb over the kurtogram bands above ``f_vc``.
 
     Parameters
     ----------
     x : ndarray, shape (n,)
-        The raw record (any unit; validated upstream). Its level spectrum matters: do not
-        pre-whiten it.
+        The raw record (validated upstream). Its level spectrum matters: do not pre-whiten it.
     fs : float
         Sampling rate, Hz.
     fault_frequencies_hz : dict[str, float]
-        Nominal fault frequencies (``BearingGeometry.fault_frequencies_hz``).
+        Nominal fault frequencies (``BearingGeometry.fault_frequencies_hz``); ``outer_race``
+        (BPFO, the VC frequency) sets ``f_vc`` (without it, the highest frequency given).
     settings : DetectionSettings, optional
     n_levels : int, optional
         Kurtogram depth (default as :func:`diagnostics.kurtogram.fast_kurtogram`).
@@ -174,41 +194,33 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
 
     Notes
     -----
-    Each band's complex envelope comes from the same ideal filter bank as the kurtogram
-    (oversampled ×2 so the squared envelope is not aliased), its SES from a Hann window scaled to
-    line amplitude: a band whose squared envelope is ``P·(1 + m cos 2πft)`` gives a line of height
-    ``P·m`` at ``f``. ``σ²`` is the record's mean power after removing the mean.
+    Each band's complex envelope comes from the kurtogram's ideal filter bank (oversampled ×2 so
+    the squared envelope is not aliased), scaled so ``mean(e²)`` is the band's power; its SES has
+    a Hann window scaled to line amplitude. All bands share the grid ``fs/n`` and are evaluated
+    as one padded matrix.
     """
     s = DetectionSettings() if settings is None else settings
     x = np.asarray(x, dtype=float)
     n = x.size
-    # bands narrower than fs/2^5 add little (a resonance narrower than that still fills one) and
-    # cost most of the time
     n_levels = _check_levels(n_levels, n)
-    native_df = fs / n
+    df = fs / n
     xc = x - x.mean()
     power = float(np.mean(xc**2))
     kinds = list(fault_frequencies_hz)
     f0s = np.array([fault_frequencies_hz[k] for k in kinds], dtype=float)
-    if s.normalise == "low":
-        low_power = np.array([_line_power(xc, fs, s.min_order * f) for f in f0s])
-        low_power = np.maximum(low_power, 1e-12 * power)
-    else:
-        low_power = np.full(len(kinds), power)
-    best_z = np.zeros(len(kinds))
-    best_s = np.zeros(len(kinds))
-    best_band: list = [None] * len(kinds)
-    n_bands = np.zeros(len(kinds), dtype=int)
+    f_bpfo = float(fault_frequencies_hz.get("outer_race", f0s.max()))
+    f_vc = s.min_order * f_bpfo
     n_h = s.n_harmonics
+    empty = {k: CombEvidence(fault_type=k, frequency_hz=float(f), score=0.0, effect_total=0.0, effect_vc=0.0,
+                             band_hz=None, n_bands=0) for k, f in zip(kinds, f0s, strict=True)}
     if power <= 0:
-        return {k: CombEvidence(fault_type=k, frequency_hz=float(f), effect=0.0, effect_band_hz=None, score=0.0,
-                                n_bands=0) for k, f in zip(kinds, f0s, strict=True)}
+        return empty
+    p_vc = max(_vc_power(_periodogram(xc), df, f_bpfo, f_vc, s.slip_tolerance), 1e-12 * power)
     los, his, sess = [], [], []
     for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
         width = hi[0] - lo[0]
-        ok_type = width >= (n_h + 0.5) * f0s / 0.9
-        rows = lo >= s.min_order * f0s[ok_type].min() if ok_type.any() else np.zeros(lo.size, bool)
-        if not rows.any():
+        rows = lo >= f_vc
+        if not rows.any() or width < (n_h + 0.5) * f0s.min() / 0.9:
             continue
         m2 = env.shape[1]
         e2 = env.real[rows] ** 2 + env.imag[rows] ** 2
@@ -220,39 +232,45 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
         los.append(lo[rows])
         his.append(hi[rows])
         sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win.sum()))
-    if los:
-        # every band's SES is on the same grid fs/n: one padded matrix, one vectorised evaluation
-        lo, hi = np.concatenate(los), np.concatenate(his)
-        ses = np.zeros((lo.size, max(a.shape[1] for a in sess)))
-        r0 = 0
-        for a in sess:
-            ses[r0 : r0 + a.shape[0], : a.shape[1]] = a
-            r0 += a.shape[0]
-        width = hi - lo
-        ev = harmonic_evidence(ses, native_df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance,
-                               native_df_hz=native_df, max_hz=0.9 * width)
-        ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
-        peak = np.take_along_axis(ses, ev["peak_index"].reshape(lo.size, -1), axis=-1).reshape(ratio.shape)
-        med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
-        # the line's height less the noise median under it: what the modulation adds to the noise
-        excess = np.where(ev["available"], np.maximum(peak - med, 0.0), 0.0)
-        z = excess.sum(axis=-1) / n_h / low_power[None, :]
-        enough = ev["available"].sum(axis=-1) >= n_h
-        allowed = (lo[:, None] >= s.min_order * f0s[None, :]) & enough
-        z = np.where(allowed, z, 0.0)
-        sc = np.where(allowed, ev["score"], 0.0)
-        n_bands = allowed.sum(axis=0)
-        i = np.argmax(z, axis=0)
-        for j in range(len(kinds)):
-            if z[i[j], j] > 0:
-                best_z[j] = z[i[j], j]
-                best_band[j] = (float(lo[i[j]]), float(hi[i[j]]))
-        best_s = sc.max(axis=0)
-    return {
-        k: CombEvidence(fault_type=k, frequency_hz=float(f0s[j]), effect=float(best_z[j]),
-                        effect_band_hz=best_band[j], score=float(best_s[j]), n_bands=int(n_bands[j]))
-        for j, k in enumerate(kinds)
-    }
+    if not los:
+        return empty
+    lo, hi = np.concatenate(los), np.concatenate(his)
+    ses = np.zeros((lo.size, max(a.shape[1] for a in sess)))
+    r0 = 0
+    for a in sess:
+        ses[r0 : r0 + a.shape[0], : a.shape[1]] = a
+        r0 += a.shape[0]
+    ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
+                           max_hz=0.9 * (hi - lo))
+    ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
+    peak = np.take_along_axis(ses, ev["peak_index"].reshape(lo.size, -1), axis=-1).reshape(ratio.shape)
+    med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
+    # line power over the slip window, less the Rayleigh noise expectation med²/ln 2 per bin,
+    # over the Hann ENBW (1.5 bins): an unbiased line amplitude, smeared lines included
+    c2 = np.concatenate([np.zeros((lo.size, 1)), np.cumsum(ses**2, axis=-1)], axis=-1)
+    amp = np.zeros(ratio.shape)
+    for j, f0 in enumerate(f0s):
+        for h in range(n_h):
+            fh = (h + 1) * f0
+            half = s.slip_tolerance * fh + df
+            a = max(math.floor((fh - half) / df), 1)
+            b = min(math.ceil((fh + half) / df), ses.shape[1] - 1)
+            e2w = c2[:, b + 1] - c2[:, a] - (b - a + 1) * med[:, j, h] ** 2 / math.log(2.0)
+            amp[:, j, h] = np.sqrt(np.maximum(e2w, 0.0) / 1.5)
+    allowed = ev["available"].sum(axis=-1) >= n_h  # every harmonic inside the band
+    mod = np.where(allowed, np.where(ev["available"], amp, 0.0).sum(axis=-1) / n_h, 0.0)
+    sc = np.where(allowed, ev["score"], 0.0)
+    best = np.argmax(mod, axis=0)
+    out = {}
+    for j, k in enumerate(kinds):
+        i = int(best[j])
+        ok = mod[i, j] > 0
+        out[k] = CombEvidence(
+            fault_type=k, frequency_hz=float(f0s[j]), score=float(sc[:, j].max()),
+            effect_total=float(mod[i, j] / power), effect_vc=float(mod[i, j] / p_vc),
+            band_hz=(float(lo[i]), float(hi[i])) if ok else None, n_bands=int(allowed[:, j].sum()),
+        )
+    return out
 
 
 def _null():
@@ -274,35 +292,30 @@ def noise_p_value(score: float, fault_type: str) -> float:
     return float(-np.expm1(m * np.log1p(-min(q, 1.0 - 1e-16)))) if q > 1e-12 else min(1.0, m * q)
 
 
-def healthy_p_value(effect: float, fault_type: str) -> float:
-    """``P(Z_max > effect)`` on healthy bearings (varying compliance, shaft and mesh lines, noise).
-
-    Interpolated (log10 Z against log exceedance) in the stored Monte-Carlo quantiles; beyond the
-    largest calibrated quantile the value is the bound ``1 / (N + 1)`` of that calibration.
-    """
+def _quantile_table(name: str, fault_type: str):
     tab = _null()
-    exc = np.asarray(tab.HEALTHY_EXCEEDANCE, float)  # decreasing
-    q = np.asarray(tab.HEALTHY_LOG10_Z[fault_type], float)  # increasing
-    lz = math.log10(effect) if effect > 0 else -math.inf
-    if lz <= q[0]:  # at or below the smallest calibrated value (exceedance 1)
+    return (np.asarray(tab.EXCEEDANCE, float), np.asarray(getattr(tab, name)[fault_type], float),
+            int(getattr(tab, name + "_N")))
+
+
+def quantile_p_value(value: float, name: str, fault_type: str) -> float:
+    """Exceedance probability of ``value`` in the stored Monte-Carlo null ``name`` (log10 quantiles).
+
+    Interpolated (log10 value against log exceedance); beyond the largest stored quantile it is
+    the bound ``1/(N + 1)`` of that calibration, below the smallest it is 1.
+    """
+    exc, q, n = _quantile_table(name, fault_type)
+    lz = math.log10(value) if value > 0 else -math.inf
+    if lz <= q[0]:
         return 1.0
     if lz >= q[-1]:
-        return float(1.0 / (tab.HEALTHY_N[fault_type] + 1))
+        return float(min(exc[-1], 1.0 / (n + 1)))
     return float(10 ** np.interp(lz, q, np.log10(exc)))
 
 
-def effect_threshold(fault_type: str, false_alarm: float) -> float:
-    """Smallest ``Z`` whose healthy p-value is at most ``false_alarm`` (the effect part's threshold)."""
-    tab = _null()
-    exc = np.asarray(tab.HEALTHY_EXCEEDANCE, float)
-    q = np.asarray(tab.HEALTHY_LOG10_Z[fault_type], float)
-    if false_alarm >= exc[0]:
-        return float(10 ** q[0])
-    if false_alarm < exc[-1]:
-        raise ParameterError(
-            f"false_alarm={false_alarm:g} is below the smallest calibrated exceedance {exc[-1]:g} of the stored "
-            "healthy null; recalibrate with more records (bench/calibrate_detection.py) or use a larger value"
-        )
+def quantile_threshold(name: str, fault_type: str, false_alarm: float) -> float:
+    """The ``1 − false_alarm`` quantile of the stored null ``name`` (a value, not its log)."""
+    exc, q, _ = _quantile_table(name, fault_type)
     return float(10 ** np.interp(math.log10(false_alarm), np.log10(exc[::-1]), q[::-1]))
 
 
@@ -320,21 +333,23 @@ class Detection:
     ----------
     combs : dict[str, CombEvidence]
     p_values : dict[str, float]
-        ``max(p_noise, p_healthy)`` per type: the false-alarm probability of calling it.
-    effect_thresholds, score_thresholds : dict[str, float]
-        ``Z`` and ``S`` a type must exceed at ``false_alarm``.
+        ``max(p_S, p_Ztot, p_Zvc)`` per type: the false-alarm probability of calling it.
+    thresholds : dict[str, dict[str, float]]
+        ``{"score": S*, "effect_total": Z_tot*, "effect_vc": Z_vc*}`` per type at ``false_alarm``.
+    statistics : dict[str, float]
+        ``min(S/S*, Z_tot/Z_tot*, Z_vc/Z_vc*)`` per type (≥ 1: every part rejects its null).
     detected : tuple[str, ...]
-        Types with ``p ≤ false_alarm``, strongest first.
+        Types whose statistic exceeds 1, strongest first.
     strongest : str
-        Type with the smallest p-value (ties: the largest ``Z`` over its threshold).
+        The type with the largest statistic (the candidate named when nothing is detected).
     false_alarm : float
     settings : DetectionSettings
     """
 
     combs: dict
     p_values: dict
-    effect_thresholds: dict
-    score_thresholds: dict
+    thresholds: dict
+    statistics: dict
     detected: tuple
     strongest: str
     false_alarm: float
@@ -344,19 +359,27 @@ class Detection:
         return fault_type in self.detected
 
     def note(self, fault_type: str | None = None) -> str:
-        """``"strongest candidate: outer race at 75.7 Hz, p = 0.2; not significant"``-style text."""
+        """``"strongest candidate: outer race at 75.7 Hz, p = 0.2; not significant …"``."""
         k = self.strongest if fault_type is None else fault_type
         c = self.combs[k]
         return (f"strongest candidate: {k.replace('_', ' ')} at {c.frequency_hz:.1f} Hz, "
                 f"p = {self.p_values[k]:.2g}; not significant at the {self.false_alarm:g} false-alarm level "
-                f"(modulated-power statistic {c.effect:.3g}, threshold {self.effect_thresholds[k]:.3g})")
+                f"(statistic {self.statistics[k]:.2f} < 1: {self._binding(k)})")
+
+    def _binding(self, k) -> str:
+        c, t = self.combs[k], self.thresholds[k]
+        parts = {"noise significance S": (c.score, t["score"]),
+                 "modulated share of the record's power": (c.effect_total, t["effect_total"]),
+                 "modulated power over the varying-compliance lines": (c.effect_vc, t["effect_vc"])}
+        name, (v, thr) = min(parts.items(), key=lambda it: it[1][0] / it[1][1])
+        return f"{name} {v:.3g} against {thr:.3g}"
 
     def to_dict(self) -> dict:
         return {
             "combs": {k: c.to_dict() for k, c in self.combs.items()},
             "p_values": dict(self.p_values),
-            "effect_thresholds": dict(self.effect_thresholds),
-            "score_thresholds": dict(self.score_thresholds),
+            "thresholds": {k: dict(v) for k, v in self.thresholds.items()},
+            "statistics": dict(self.statistics),
             "detected": list(self.detected),
             "strongest": self.strongest,
             "false_alarm": self.false_alarm,
@@ -364,7 +387,8 @@ class Detection:
         }
 
 
-def detect_fault(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettings | None = None) -> Detection:
+def detect_fault(x, fs, *, fault_frequencies_hz: dict,
+                 settings: DetectionSettings | None = None) -> Detection:
     """Test every fault comb at the false-alarm probability ``settings.false_alarm`` per record.
 
     Parameters
@@ -380,19 +404,25 @@ def detect_fault(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettin
     Returns
     -------
     Detection
-        A type is detected when ``Z > effect_threshold`` and ``S > score_threshold`` (both at
-        ``false_alarm``), i.e. ``max(p_noise, p_healthy) ≤ false_alarm``.
+        A type is detected when ``S``, ``Z_tot`` and ``Z_vc`` all exceed their thresholds
+        (the module docstring gives the three nulls).
     """
     s = DetectionSettings() if settings is None else settings
+    a = s.false_alarm
     combs = comb_statistics(x, fs, fault_frequencies_hz=fault_frequencies_hz, settings=s)
-    p, zt, st = {}, {}, {}
+    p, thr, stat = {}, {}, {}
     for k, c in combs.items():
-        zt[k] = effect_threshold(k, s.false_alarm)
-        st[k] = score_threshold(k, s.false_alarm)
-        p[k] = 1.0 if c.n_bands == 0 else max(noise_p_value(c.score, k), healthy_p_value(c.effect, k))
-    margin = {k: combs[k].effect / zt[k] for k in combs}
-    order = sorted(combs, key=lambda k: (p[k], -margin[k]))
-    detected = tuple(k for k in order if p[k] <= s.false_alarm and combs[k].effect > zt[k]
-                     and combs[k].score > st[k])
-    return Detection(combs=combs, p_values=p, effect_thresholds=zt, score_thresholds=st, detected=detected,
-                     strongest=order[0], false_alarm=float(s.false_alarm), settings=s)
+        thr[k] = {"score": score_threshold(k, a),
+                  "effect_total": quantile_threshold("NOISE_LOG10_ZTOT", k, a),
+                  "effect_vc": quantile_threshold("HEALTHY_LOG10_ZVC", k, a)}
+        if c.n_bands == 0:
+            p[k], stat[k] = 1.0, 0.0
+            continue
+        p[k] = max(noise_p_value(c.score, k), quantile_p_value(c.effect_total, "NOISE_LOG10_ZTOT", k),
+                   quantile_p_value(c.effect_vc, "HEALTHY_LOG10_ZVC", k))
+        stat[k] = min(c.score / thr[k]["score"], c.effect_total / thr[k]["effect_total"],
+                      c.effect_vc / thr[k]["effect_vc"])
+    order = sorted(combs, key=lambda k: -stat[k])
+    detected = tuple(k for k in order if stat[k] > 1.0)
+    return Detection(combs=combs, p_values=p, thresholds=thr, statistics=stat, detected=detected,
+                     strongest=order[0], false_alarm=float(a), settings=s)

@@ -7,12 +7,14 @@ none, are reported without a width.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from diagnostics.denoise import RULES, wavelet_denoise
+from diagnostics.detection import DetectionSettings, detect_fault
 from diagnostics.events import EventSettings, locate_events
 from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import select_band
@@ -42,6 +44,9 @@ class DiagnosisConfig:
     prewhiten: bool | str = "auto"
     raw_match_tolerance: float = 0.005
     events: EventSettings = field(default_factory=EventSettings)
+    # the calibrated detection test (diagnostics.detection): a type is reported only when its comb
+    # passes at this per-record false-alarm probability; None switches the test off
+    detection: DetectionSettings | None = field(default_factory=DetectionSettings)
     # Optional conditioning of the record before the event stage. Both reshape the step pulse the
     # event fit models exactly, and measured at 0 dB (15 kHz resonator, L 1-5 mm, 12 records) each
     # took the resolved share from 11/12 to 0/12, so they are off by default; the event stage's own
@@ -123,11 +128,25 @@ class DiagnosisPipeline:
         stages["fault"] = fid
         notes = list(vr.notes)
         warnings = list(vr.warnings)
+        detection = {}
+        if c.detection is not None:
+            det = detect_fault(sig, fs, fault_frequencies_hz=ff, settings=c.detection)
+            stages["detection"] = det
+            named = fid.fault_type if fid.fault_type != "none" else det.strongest
+            detection = dict(fault_statistic=det.statistics[named], fault_p_value=det.p_values[named],
+                             fault_threshold=1.0)
+            if fid.fault_type != "none" and not det.is_detected(fid.fault_type):
+                notes.append(det.note(fid.fault_type))
+                fid = dataclasses.replace(fid, fault_type="none", frequency_hz=None,
+                                          expected_frequency_hz=None, slip=None, frequency_std_hz=None)
+                stages["fault"] = fid
+            elif fid.fault_type == "none":
+                notes.append(det.note())
         common = dict(
             file=None if file is None else str(file), fs_hz=fs, n_samples=int(sig.size),
             shaft_speed_hz=vr.shaft_speed_hz, bearing=vr.bearing.to_dict(), fault_type=fid.fault_type,
             fault_frequency_hz=fid.frequency_hz, expected_frequency_hz=fid.expected_frequency_hz,
-            band_hz=tuple(band.band_hz), settings=c.to_dict(),
+            band_hz=tuple(band.band_hz), settings=c.to_dict(), **detection,
         )
         empty = dict(n_passages=0, t_ab_s=None, t_ab_ci_s=None, width_mm=None, width_ci_mm=None,
                      resolvable=False, min_resolvable_width_mm=None)

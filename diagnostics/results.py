@@ -61,6 +61,11 @@ class Diagnosis:
     min_resolvable_width_mm: float | None
     passages: tuple[Passage, ...] = ()
     width_upper_bound_mm: float | None = None
+    # fault detection (diagnostics.detection): statistic of the reported type (of the strongest
+    # candidate when none is reported), its false-alarm p-value, and the threshold it must exceed
+    fault_statistic: float | None = None
+    fault_p_value: float | None = None
+    fault_threshold: float | None = None
     verdict: str = ""
     notes: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
@@ -89,6 +94,9 @@ class Diagnosis:
             "resolvable": bool(self.resolvable),
             "min_resolvable_width_mm": _f(self.min_resolvable_width_mm),
             "width_upper_bound_mm": _f(self.width_upper_bound_mm),
+            "fault_statistic": _f(self.fault_statistic),
+            "fault_p_value": _f(self.fault_p_value),
+            "fault_threshold": _f(self.fault_threshold),
             "passages": [{"t_entry_s": p.t_entry_s, "t_exit_s": p.t_exit_s} for p in self.passages],
             "verdict": self.verdict,
             "notes": list(self.notes),

@@ -46,6 +46,7 @@ from scipy import signal as sps
 from scipy import stats
 
 from spall import __version__
+from spall.benchmark_honesty import honesty_markdown, honesty_metrics
 from spall.dataset import default_workers, read_manifest, run_pool
 from spall.errors import InputFileError, SpallError
 from spall.fileio import check_writable, write_text_atomic
@@ -296,6 +297,9 @@ def score_record(truth: Mapping, diag_row: Mapping) -> dict:
             "width_hi_mm": hi,
             "resolvable": resolvable,
             "min_resolvable_width_mm": _num(d.get("min_resolvable_width_mm")),
+            "width_upper_bound_mm": _num(d.get("width_upper_bound_mm")),
+            "fault_statistic": _num(d.get("fault_statistic")),
+            "fault_p_value": _num(d.get("fault_p_value")),
         }
     )
     if width_true_mm > 0 and math.isfinite(width):
@@ -646,6 +650,7 @@ def run_benchmark(
         "by_resonance_snr": by_res_snr,
         "by_width_snr": by_ws,
         "targets": _targets(faulty_rows),
+        "honesty": honesty_metrics(rows),
         "learned_baseline": ml_info,
         "comparison": comparison,
         "timing": {
@@ -664,7 +669,7 @@ def run_benchmark(
         out / "summary_cells.csv", _csv_text(by_cell, list(by_cell[0].keys())) if by_cell else ""
     )
     write_text_atomic(out / "summary.json", json.dumps(_clean_json(summary), indent=2) + "\n")
-    write_text_atomic(out / "summary.md", _markdown(summary))
+    write_text_atomic(out / "summary.md", _markdown(summary) + honesty_markdown(summary["honesty"]))
     from spall.plots.benchmark import plot_error_vs_snr, plot_error_vs_width, save_figure
 
     save_figure(plot_error_vs_width(by_ws), out / "error_vs_width.png")
