@@ -75,12 +75,18 @@ class DetectionSettings:
     min_order : float in [5, 200]
         ``f_vc = min_order · BPFO``: bands below it are not searched and the VC lines below it
         normalise ``Z_vc`` (the calibration used 20).
+    vc_test : bool
+        Apply the ``Z_vc`` part (against simulated healthy bearings). Off, the decision is ``S`` and
+        ``Z_tot`` only: it then detects the HIT-SM and MFPT outer-race recordings, but calls the
+        simulator's healthy bearings faulty (their varying compliance drives the resonances with
+        BPFO-periodic bursts as strong as those faults'); see the README's detection section.
     """
 
     false_alarm: float = 0.01
     n_harmonics: int = 3
     slip_tolerance: float = 0.02
     min_order: float = 20.0
+    vc_test: bool = True
 
     def __post_init__(self):
         if not (isinstance(self.false_alarm, int | float) and 0.003 <= self.false_alarm <= 0.5):
@@ -96,11 +102,14 @@ class DetectionSettings:
         if not (isinstance(self.slip_tolerance, int | float) and 0.0 <= self.slip_tolerance <= 0.1):
             raise ParameterError(
                 f"slip_tolerance={self.slip_tolerance!r} must be in [0, 0.1] (0.02 is the default)")
+        if not isinstance(self.vc_test, bool):
+            raise ParameterError(f"vc_test={self.vc_test!r} must be True or False")
         if not (isinstance(self.min_order, int | float) and 5.0 <= self.min_order <= 200.0):
             raise ParameterError(f"min_order={self.min_order!r} must be in [5, 200] (20 is the default)")
 
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order")}
+        return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order",
+                                              "vc_test")}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -369,8 +378,9 @@ class Detection:
     def _binding(self, k) -> str:
         c, t = self.combs[k], self.thresholds[k]
         parts = {"noise significance S": (c.score, t["score"]),
-                 "modulated share of the record's power": (c.effect_total, t["effect_total"]),
-                 "modulated power over the varying-compliance lines": (c.effect_vc, t["effect_vc"])}
+                 "modulated share of the record's power": (c.effect_total, t["effect_total"])}
+        if self.settings.vc_test:
+            parts["modulated power over the varying-compliance lines"] = (c.effect_vc, t["effect_vc"])
         name, (v, thr) = min(parts.items(), key=lambda it: it[1][0] / it[1][1])
         return f"{name} {v:.3g} against {thr:.3g}"
 
@@ -418,10 +428,12 @@ def detect_fault(x, fs, *, fault_frequencies_hz: dict,
         if c.n_bands == 0:
             p[k], stat[k] = 1.0, 0.0
             continue
-        p[k] = max(noise_p_value(c.score, k), quantile_p_value(c.effect_total, "NOISE_LOG10_ZTOT", k),
-                   quantile_p_value(c.effect_vc, "HEALTHY_LOG10_ZVC", k))
-        stat[k] = min(c.score / thr[k]["score"], c.effect_total / thr[k]["effect_total"],
-                      c.effect_vc / thr[k]["effect_vc"])
+        parts_p = [noise_p_value(c.score, k), quantile_p_value(c.effect_total, "NOISE_LOG10_ZTOT", k)]
+        parts = [c.score / thr[k]["score"], c.effect_total / thr[k]["effect_total"]]
+        if s.vc_test:
+            parts_p.append(quantile_p_value(c.effect_vc, "HEALTHY_LOG10_ZVC", k))
+            parts.append(c.effect_vc / thr[k]["effect_vc"])
+        p[k], stat[k] = max(parts_p), min(parts)
     order = sorted(combs, key=lambda k: -stat[k])
     detected = tuple(k for k in order if stat[k] > 1.0)
     return Detection(combs=combs, p_values=p, thresholds=thr, statistics=stat, detected=detected,
