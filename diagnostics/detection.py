@@ -25,7 +25,8 @@ strongest band all exceed their null quantile at the false-alarm probability ``�
   ``P·m``). ``Z_tot = (1/H) Σ_h A_h / σ²``, ``σ²`` the record's mean power. Null: Gaussian noise
   (white, coloured) with shaft harmonics and an amplitude-modulated gear mesh.
 * ``Z_vc`` — modulated power against the VC vibration: ``(1/H) Σ_h A_h / P_vc``, ``P_vc`` the
-  power of the lines ``k·BPFO < f_vc`` of the raw spectrum (floor removed). A healthy bearing's
+  power of the first lines ``k·BPFO``, ``k ≤ 3``, of the raw spectrum (floor removed): the smooth
+  VC vibration keeps its power there, where impacts spread theirs over many harmonics. A healthy bearing's
   modulation is driven by its own VC, so ``Z_vc`` is bounded on healthy bearings whatever the
   noise; a spall adds impacts without a matching VC line. Null: simulated healthy bearings (width
   0) over bearing, speed, load, resonance, rate, length, slip and SNR (noise-free included), with
@@ -73,8 +74,11 @@ class DetectionSettings:
     slip_tolerance : float in [0, 0.1]
         Relative search half-width of each harmonic (the calibration used 0.02).
     min_order : float in [5, 200]
-        ``f_vc = min_order · BPFO``: bands below it are not searched and the VC lines below it
-        normalise ``Z_vc`` (the calibration used 20).
+        ``f_vc = min_order · BPFO``: bands below it are not searched (the calibration used 20).
+    vc_harmonics : int in [1, 20]
+        The VC vibration's power ``P_vc`` is that of the lines ``k·BPFO``, ``k ≤ vc_harmonics``: a
+        smooth vibration keeps its power in the first few harmonics, where impacts spread theirs
+        over many (the calibration used 3).
     vc_test : bool
         Apply the ``Z_vc`` part (against simulated healthy bearings). Off, the decision is ``S`` and
         ``Z_tot`` only: it then detects the HIT-SM and MFPT outer-race recordings, but calls the
@@ -86,6 +90,7 @@ class DetectionSettings:
     n_harmonics: int = 3
     slip_tolerance: float = 0.02
     min_order: float = 20.0
+    vc_harmonics: int = 3
     vc_test: bool = True
 
     def __post_init__(self):
@@ -102,6 +107,10 @@ class DetectionSettings:
         if not (isinstance(self.slip_tolerance, int | float) and 0.0 <= self.slip_tolerance <= 0.1):
             raise ParameterError(
                 f"slip_tolerance={self.slip_tolerance!r} must be in [0, 0.1] (0.02 is the default)")
+        if isinstance(self.vc_harmonics, bool) or not isinstance(self.vc_harmonics, int) or not (
+            1 <= self.vc_harmonics <= 20
+        ):
+            raise ParameterError(f"vc_harmonics={self.vc_harmonics!r} must be an int in [1, 20] (3 is the default)")
         if not isinstance(self.vc_test, bool):
             raise ParameterError(f"vc_test={self.vc_test!r} must be True or False")
         if not (isinstance(self.min_order, int | float) and 5.0 <= self.min_order <= 200.0):
@@ -109,7 +118,7 @@ class DetectionSettings:
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order",
-                                              "vc_test")}
+                                              "vc_harmonics", "vc_test")}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -224,7 +233,8 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
                              band_hz=None, n_bands=0) for k, f in zip(kinds, f0s, strict=True)}
     if power <= 0:
         return empty
-    p_vc = max(_vc_power(_periodogram(xc), df, f_bpfo, f_vc, s.slip_tolerance), 1e-12 * power)
+    p_vc = _vc_power(_periodogram(xc), df, f_bpfo, min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo), s.slip_tolerance)
+    p_vc = max(p_vc, 1e-12 * power)
     los, his, sess = [], [], []
     for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
         width = hi[0] - lo[0]

@@ -10,9 +10,9 @@ PROVENANCE = {
     "script": "bench/calibrate_detection.py",
     "master_seed": 20261216,
     "generated": "2026-12-16",
-    "commit": "7b8467f",
-    "seconds": 133,
-    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 20.0},
+    "commit": "74929ab",
+    "seconds": 49,
+    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 20.0, 'vc_harmonics': 3, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
     "healthy": "640 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
 }
@@ -35,8 +35,8 @@ NOISE_LOG10_ZTOT = {
 #: log10 of Z_vc_max on simulated healthy bearings at those exceedances, per fault type
 HEALTHY_LOG10_ZVC_N = 640
 HEALTHY_LOG10_ZVC = {
-    'outer_race': (-12.0, -0.5529, -0.1694, 0.0703, 0.4511, 0.6926, 0.7677, 0.7863, 0.8773, 0.9056, 0.9406, 0.951),
-    'inner_race': (-12.0, -0.9177, -0.5832, -0.4138, -0.0982, 0.1225, 0.1955, 0.2705, 0.3546, 0.3991, 0.4133, 0.4381),
-    'ball': (-12.0, -1.2416, -0.7431, -0.5528, -0.2992, 0.0076, 0.1121, 0.2459, 0.3449, 0.3756, 0.3873, 0.4582),
-    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -3.171, -2.6602, -2.061, -1.5869, -1.1181),
+    'outer_race': (-12.0, -0.1078, 0.3012, 0.5454, 0.9918, 1.2526, 1.4326, 1.6726, 1.7612, 1.7675, 1.7905, 1.9528),
+    'inner_race': (-12.0, -0.5238, -0.1273, 0.1443, 0.4771, 0.7285, 0.9472, 1.1567, 1.3456, 1.4398, 1.5457, 1.6219),
+    'ball': (-12.0, -0.8102, -0.2833, -0.0624, 0.3647, 0.6331, 0.8273, 0.9648, 1.2416, 1.35, 1.3635, 1.4014),
+    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -2.9001, -2.1262, -1.247, -0.6904, -0.5376),
 }
