@@ -156,6 +156,8 @@ class SimulatedRecord:
             "rpm": self.rpm,
             "shaft_speed_hz": self.shaft_speed_hz,
             "bearing": self.bearing.to_dict(),
+            # the truth in words: a width-0 record is a healthy bearing (varying compliance only)
+            "condition": "healthy" if self.width_m == 0 else "outer_race_spall",
             "width_mm": round(self.width_m * 1e3, 12),
             "width_m": self.width_m,
             "depth_m": self.depth_m,

@@ -1,0 +1,150 @@
+"""The calibrated fault-detection test (diagnostics.detection) and its stored null table."""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from diagnostics import detection_null
+from diagnostics.detection import (
+    DetectionSettings,
+    comb_statistics,
+    detect_fault,
+    noise_p_value,
+    quantile_p_value,
+    quantile_threshold,
+    score_threshold,
+)
+from diagnostics.pipeline import DiagnosisPipeline
+from spall.errors import ParameterError
+
+FS = 15360.0
+
+
+@lru_cache(maxsize=8)
+def _sim(width_mm, snr_db=None, resonance_hz=None, rpm=1500.0, seed=1):
+    from simulator import simulate_record
+
+    return simulate_record(width_mm * 1e-3, shaft_speed_hz=rpm / 60, snr_db=snr_db, resonance_hz=resonance_hz,
+                           slip=0.01, seed=seed, oversample=16)
+
+
+def _diag(*key):
+    rec = _sim(*key)
+    return DiagnosisPipeline().run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz, bearing="6307",
+                                   warn=False)
+
+
+@pytest.mark.parametrize("kw, word", [
+    ({"false_alarm": 0.0}, "false_alarm=0.0"), ({"false_alarm": 0.001}, "[0.003, 0.5]"),
+    ({"n_harmonics": 1}, "n_harmonics=1"), ({"slip_tolerance": 0.5}, "slip_tolerance=0.5"),
+    ({"min_order": 1.0}, "min_order=1.0"), ({"vc_harmonics": 0}, "vc_harmonics=0"),
+    ({"vc_test": "yes"}, "vc_test='yes'"),
+])
+def test_settings_are_checked_with_the_value_in_the_message(kw, word):
+    with pytest.raises(ParameterError, match=word.replace("[", r"\[").replace("]", r"\]")):
+        DetectionSettings(**kw)
+
+
+def test_null_table_has_provenance_and_monotone_quantiles():
+    prov = detection_null.PROVENANCE
+    assert prov["script"] == "bench/calibrate_detection.py" and isinstance(prov["master_seed"], int)
+    assert prov["settings"] == {k: v for k, v in DetectionSettings().to_dict().items()}
+    exc = np.asarray(detection_null.EXCEEDANCE)
+    assert exc[0] == 1.0 and np.all(np.diff(exc) < 0)
+    for table in (detection_null.NOISE_LOG10_ZTOT, detection_null.HEALTHY_LOG10_ZVC):
+        for q in table.values():
+            assert len(q) == exc.size and np.all(np.diff(q) >= 0)
+
+
+@pytest.mark.parametrize("kind", ["outer_race", "inner_race", "ball", "cage"])
+def test_thresholds_and_p_values_are_consistent(kind):
+    # the score threshold is where the search-corrected noise p-value equals alpha
+    for a in (0.005, 0.01, 0.05):
+        assert noise_p_value(score_threshold(kind, a), kind) == pytest.approx(a, rel=1e-6)
+    # a stricter false-alarm level never lowers a threshold
+    for name in ("NOISE_LOG10_ZTOT", "HEALTHY_LOG10_ZVC"):
+        t = [quantile_threshold(name, kind, a) for a in (0.2, 0.05, 0.01, 0.005)]
+        assert t == sorted(t)
+        assert quantile_p_value(0.0, name, kind) == 1.0
+
+
+def test_modulated_share_is_the_line_amplitude_of_an_am_band():
+    # x = A(1 + m cos 2πft) cos 2πf_c t: squared envelope A²(1 + 2m cos + m²/2 + m²/2 cos 2·) / 2, so the
+    # SES lines at f and 2f are A²m/2·2 and A²m²/8·2 and the record's power is A²(1 + m²/2)/2:
+    # Z_tot = (m + m²/4 + 0) / 3 / ((1 + m²/2)/2) for three harmonics
+    n, m = 16384, 0.5
+    f = 54 * FS / n  # on the bin grid: no leakage
+    t = np.arange(n) / FS
+    x = 3.0 * (1 + m * np.cos(2 * np.pi * f * t)) * np.cos(2 * np.pi * 5000.0 * t)
+    c = comb_statistics(x, FS, fault_frequencies_hz={"outer_race": f})["outer_race"]
+    expected = (m + m * m / 4) / 3 / ((1 + m * m / 2) / 2)
+    assert c.effect_total == pytest.approx(expected, rel=0.03)
+    assert c.band_hz[0] <= 5000.0 <= c.band_hz[1]
+
+
+@pytest.mark.parametrize("gain", [1e-6, 1.0, 1e6])
+def test_statistics_do_not_depend_on_the_gain(gain):
+    x = np.asarray(_sim(0.1, 10.0).signal)
+    ff = {"outer_race": _sim(0.1, 10.0).bpfo_hz}
+    ref = comb_statistics(x, FS, fault_frequencies_hz=ff)["outer_race"]
+    c = comb_statistics(gain * x, FS, fault_frequencies_hz=ff)["outer_race"]
+    assert c.effect_total == pytest.approx(ref.effect_total, rel=1e-6)
+    assert c.effect_vc == pytest.approx(ref.effect_vc, rel=1e-6)
+    assert c.score == pytest.approx(ref.score, rel=1e-6)
+
+
+def test_white_noise_is_not_a_fault():
+    from simulator.bearing import get_bearing
+
+    ff = get_bearing("6307").fault_frequencies_hz(25.0)
+    rng = np.random.default_rng(20261216)
+    detected = [detect_fault(rng.standard_normal(8192), FS, fault_frequencies_hz=ff).detected for _ in range(20)]
+    assert sum(bool(d) for d in detected) <= 1  # 1 % per record and type: 20 records, at most one
+
+
+@pytest.mark.parametrize("key", [(0.0,), (0.0, 10.0), (0.0, None, 3500.0), (0.0, 0.0, None, 1200.0)])
+def test_healthy_bearing_is_none_with_the_candidate_named(key):
+    # the varying-compliance vibration at BPFO is not a fault, noise-free included
+    d = _diag(*key)
+    assert d.fault_type == "none" and d.width_mm is None
+    out = d.to_dict()
+    assert out["fault_threshold"] == 1.0 and out["fault_statistic"] < 1.0
+    assert 0.0 < out["fault_p_value"] <= 1.0
+    assert any(n.startswith("strongest candidate:") and "not significant" in n for n in d.notes)
+
+
+@pytest.mark.parametrize("key", [(2.0, 10.0), (0.5, 0.0), (0.1, 0.0, 3500.0), (2.0, None, 3500.0, 1200.0)])
+def test_spalls_are_detected_as_outer_race(key):
+    d = _diag(*key)
+    assert d.fault_type == "outer_race"
+    assert d.fault_statistic > d.fault_threshold and d.fault_p_value <= 0.01
+    assert d.stages["detection"].is_detected("outer_race")
+
+
+def test_detection_can_be_switched_off():
+    from diagnostics.pipeline import DiagnosisConfig
+
+    rec = _sim(0.0, 10.0)
+    d = DiagnosisPipeline(DiagnosisConfig(detection=None)).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0,
+                                                                bearing="6307", warn=False)
+    assert d.fault_statistic is None and "detection" not in d.stages
+
+
+def test_calibration_jobs_are_reproducible():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import calibrate_detection as cal
+
+    seed = np.random.SeedSequence(5)
+    cond = cal._healthy_condition(np.random.default_rng(3))
+    a, b = cal._healthy_job((cond, seed)), cal._healthy_job((cond, seed))
+    assert a[0] == b[0] and a[1] == b[1]
+    n1 = cal._noise_job(("ar2", FS, 4096, 25.0, "6307", seed))
+    assert n1 == cal._noise_job(("ar2", FS, 4096, 25.0, "6307", seed))
+    assert all(math.isfinite(v) for v in n1[1].values())
