@@ -74,7 +74,7 @@ class DetectionSettings:
     slip_tolerance : float in [0, 0.1]
         Relative search half-width of each harmonic (the calibration used 0.02).
     min_order : float in [5, 200]
-        ``f_vc = min_order · BPFO``: bands below it are not searched (the calibration used 20).
+        ``f_vc = min_order · BPFO``: bands below it are not searched (the calibration used 15).
     vc_harmonics : int in [1, 20]
         The VC vibration's power ``P_vc`` is that of the lines ``k·BPFO``, ``k ≤ vc_harmonics``: a
         smooth vibration keeps its power in the first few harmonics, where impacts spread theirs
@@ -89,7 +89,7 @@ class DetectionSettings:
     false_alarm: float = 0.01
     n_harmonics: int = 3
     slip_tolerance: float = 0.02
-    min_order: float = 20.0
+    min_order: float = 15.0
     vc_harmonics: int = 3
     vc_test: bool = True
 
@@ -114,7 +114,7 @@ class DetectionSettings:
         if not isinstance(self.vc_test, bool):
             raise ParameterError(f"vc_test={self.vc_test!r} must be True or False")
         if not (isinstance(self.min_order, int | float) and 5.0 <= self.min_order <= 200.0):
-            raise ParameterError(f"min_order={self.min_order!r} must be in [5, 200] (20 is the default)")
+            raise ParameterError(f"min_order={self.min_order!r} must be in [5, 200] (15 is the default)")
 
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in ("false_alarm", "n_harmonics", "slip_tolerance", "min_order",

@@ -10,15 +10,15 @@ PROVENANCE = {
     "script": "bench/calibrate_detection.py",
     "master_seed": 20261216,
     "generated": "2026-12-16",
-    "commit": "74929ab",
-    "seconds": 49,
-    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 20.0, 'vc_harmonics': 3, 'vc_test': True},
+    "commit": "909be49",
+    "seconds": 58,
+    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 3, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
     "healthy": "640 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
 }
 
 #: effective number of independent tests M of the band x frequency search, per fault type
-NOISE_TESTS = {'outer_race': 2117779.9, 'inner_race': 2176.3, 'ball': 11055.0, 'cage': 1240237.7}
+NOISE_TESTS = {'outer_race': 2117779.9, 'inner_race': 2176.3, 'ball': 11055.0, 'cage': 9797173.3}
 
 #: exceedance probabilities of the stored quantiles (decreasing; 1 = the smallest value)
 EXCEEDANCE = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.007, 0.005, 0.003)
@@ -26,17 +26,17 @@ EXCEEDANCE = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.007, 0.005, 0.0
 #: log10 of Z_tot_max on Gaussian noise (+ shaft/mesh lines) at those exceedances, per fault type
 NOISE_LOG10_ZTOT_N = 480
 NOISE_LOG10_ZTOT = {
-    'outer_race': (-3.293, -1.8221, -1.6063, -1.4617, -1.2797, -1.158, -1.0587, -1.0029, -0.916, -0.8651, -0.84, -0.7919),
-    'inner_race': (-3.3718, -1.8513, -1.6212, -1.4968, -1.3012, -1.1646, -1.066, -1.0503, -0.9984, -0.9577, -0.9308, -0.8326),
-    'ball': (-3.2654, -1.8557, -1.5988, -1.4846, -1.2956, -1.113, -1.0483, -0.9782, -0.8856, -0.8626, -0.8308, -0.7775),
-    'cage': (-12.0, -12.0, -12.0, -12.0, -2.2529, -1.944, -1.881, -1.7951, -1.6543, -1.6082, -1.6056, -1.5809),
+    'outer_race': (-3.223, -1.8056, -1.5822, -1.4546, -1.2723, -1.1557, -1.0496, -0.9792, -0.916, -0.8651, -0.84, -0.7919),
+    'inner_race': (-3.2963, -1.823, -1.6096, -1.4922, -1.2967, -1.161, -1.0627, -1.0452, -0.994, -0.9577, -0.9308, -0.8326),
+    'ball': (-3.1141, -1.8197, -1.5771, -1.4694, -1.2901, -1.0976, -1.0483, -0.9782, -0.8856, -0.8626, -0.8308, -0.7775),
+    'cage': (-12.0, -12.0, -12.0, -12.0, -2.1909, -1.9303, -1.7842, -1.7392, -1.6096, -1.6055, -1.5877, -1.5686),
 }
 
 #: log10 of Z_vc_max on simulated healthy bearings at those exceedances, per fault type
 HEALTHY_LOG10_ZVC_N = 640
 HEALTHY_LOG10_ZVC = {
-    'outer_race': (-12.0, -0.1078, 0.3012, 0.5454, 0.9918, 1.2526, 1.4326, 1.6726, 1.7612, 1.7675, 1.7905, 1.9528),
-    'inner_race': (-12.0, -0.5238, -0.1273, 0.1443, 0.4771, 0.7285, 0.9472, 1.1567, 1.3456, 1.4398, 1.5457, 1.6219),
-    'ball': (-12.0, -0.8102, -0.2833, -0.0624, 0.3647, 0.6331, 0.8273, 0.9648, 1.2416, 1.35, 1.3635, 1.4014),
-    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -2.9001, -2.1262, -1.247, -0.6904, -0.5376),
+    'outer_race': (-12.0, 0.1301, 0.4895, 0.7781, 1.064, 1.326, 1.4326, 1.6726, 1.7638, 1.768, 1.7905, 1.9528),
+    'inner_race': (-12.0, -0.3019, 0.0387, 0.2787, 0.5338, 0.7863, 0.9472, 1.1567, 1.3456, 1.4398, 1.5457, 1.6219),
+    'ball': (-12.0, -0.5876, -0.2111, 0.0548, 0.4367, 0.6607, 0.8688, 0.9648, 1.2416, 1.35, 1.3635, 1.4014),
+    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -2.6912, -1.0988, -0.7376, -0.5749, -0.5376),
 }
