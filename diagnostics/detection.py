@@ -110,7 +110,8 @@ class DetectionSettings:
         if isinstance(self.vc_harmonics, bool) or not isinstance(self.vc_harmonics, int) or not (
             1 <= self.vc_harmonics <= 20
         ):
-            raise ParameterError(f"vc_harmonics={self.vc_harmonics!r} must be an int in [1, 20] (3 is the default)")
+            raise ParameterError(
+                f"vc_harmonics={self.vc_harmonics!r} must be an int in [1, 20] (3 is the default)")
         if not isinstance(self.vc_test, bool):
             raise ParameterError(f"vc_test={self.vc_test!r} must be True or False")
         if not (isinstance(self.min_order, int | float) and 5.0 <= self.min_order <= 200.0):
@@ -233,7 +234,8 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
                              band_hz=None, n_bands=0) for k, f in zip(kinds, f0s, strict=True)}
     if power <= 0:
         return empty
-    p_vc = _vc_power(_periodogram(xc), df, f_bpfo, min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo), s.slip_tolerance)
+    f_lines = min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo)
+    p_vc = _vc_power(_periodogram(xc), df, f_bpfo, f_lines, s.slip_tolerance)
     p_vc = max(p_vc, 1e-12 * power)
     los, his, sess = [], [], []
     for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
@@ -254,10 +256,15 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)
-    ses = np.zeros((lo.size, max(a.shape[1] for a in sess)))
+    # only the SES bins up to the top harmonic's background window are ever read
+    f_top = float(f0s.max())
+    top = n_h * f_top * (1 + s.slip_tolerance) + max(0.5 * f_top, 12 * df) + 2 * df
+    n_cols = min(max(a.shape[1] for a in sess), math.ceil(top / df) + 6)
+    ses = np.zeros((lo.size, n_cols))
     r0 = 0
     for a in sess:
-        ses[r0 : r0 + a.shape[0], : a.shape[1]] = a
+        w = min(a.shape[1], n_cols)
+        ses[r0 : r0 + a.shape[0], :w] = a[:, :w]
         r0 += a.shape[0]
     ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
                            max_hz=0.9 * (hi - lo))

@@ -14,7 +14,8 @@ from spall.dataset import expand_recipe, generate_dataset, load_recipe
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _row(width, fault="outer_race", w=math.nan, lo=math.nan, hi=math.nan, bound=math.nan, res=15000.0, snr=10.0):
+def _row(width, fault="outer_race", w=math.nan, lo=math.nan, hi=math.nan, bound=math.nan, res=15000.0,
+         snr=10.0):
     return {"width_mm_true": width, "fault_type": fault, "width_mm": w, "width_lo_mm": lo, "width_hi_mm": hi,
             "width_upper_bound_mm": bound, "status": "ok", "resonance_hz": res, "snr_db": snr}
 

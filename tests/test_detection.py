@@ -102,7 +102,8 @@ def test_white_noise_is_not_a_fault():
 
     ff = get_bearing("6307").fault_frequencies_hz(25.0)
     rng = np.random.default_rng(20261216)
-    detected = [detect_fault(rng.standard_normal(8192), FS, fault_frequencies_hz=ff).detected for _ in range(20)]
+    detected = [detect_fault(rng.standard_normal(8192), FS, fault_frequencies_hz=ff).detected
+                for _ in range(20)]
     assert sum(bool(d) for d in detected) <= 1  # 1 % per record and type: 20 records, at most one
 
 

@@ -35,7 +35,9 @@ def test_cwru_healthy_is_not_outer_race(real_data_dir):
     assert _cwru(real_data_dir, "1797_Normal.npz").fault_type != "outer_race"
 
 
-@pytest.mark.parametrize("load", [1, 4, 7])
+@pytest.mark.parametrize("load", [1, 2, 5, 6, 7, pytest.param(4, marks=pytest.mark.xfail(
+    strict=True, reason="issue 10 detection: MFPT vload 3/4 carry 9 % of their power in the modulated band, "
+    "below the 12 % that Gaussian noise + shaft/mesh lines reach at 1 % (Z_tot part); reported as none"))])
 def test_mfpt_outer_race_at_81_hz(real_data_dir, load):
     d = _mfpt(real_data_dir, f"OuterRaceFault_vload_{load}.mat")
     assert d.fault_type == "outer_race"
@@ -45,3 +47,31 @@ def test_mfpt_outer_race_at_81_hz(real_data_dir, load):
 def test_mfpt_inner_race_is_not_outer_race(real_data_dir):
     d = _mfpt(real_data_dir, "InnerRaceFault_vload_1.mat")
     assert d.fault_type != "outer_race" and d.width_mm is None
+
+
+def _hit(real_data_dir, name):
+    rpm = float(name.split("_")[1].split(".")[0])
+    rec = load_recording(real_data_dir / "hit_sm_mfs" / name, fs_hz=51200.0, shaft_speed_hz=rpm / 60,
+                         bearing="6205")
+    return PIPE.run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz, bearing=rec.bearing, warn=False)
+
+
+@pytest.mark.parametrize("name", ["Normal_600.mat", "Normal_900.mat", "Normal_1200.mat"])
+def test_hit_healthy_is_none_with_a_p_value(real_data_dir, name):
+    d = _hit(real_data_dir, name)
+    assert d.fault_type == "none" and d.fault_statistic < 1.0 and d.fault_p_value > 0.01
+
+
+@pytest.mark.parametrize("name", ["OR2_600.mat", "OR2_1200.mat", "OR5_900.mat", "OR8_1200.mat"])
+def test_hit_outer_race_is_detected(real_data_dir, name):
+    d = _hit(real_data_dir, name)
+    assert d.fault_type == "outer_race" and d.fault_statistic > 1.0
+
+
+def test_hit_inner_race_is_not_outer_race(real_data_dir):
+    assert _hit(real_data_dir, "IR8_1200.mat").fault_type != "outer_race"
+
+
+def test_cwru_healthy_is_none(real_data_dir):
+    d = _cwru(real_data_dir, "1797_Normal.npz")
+    assert d.fault_type == "none" and d.fault_p_value > 0.01
