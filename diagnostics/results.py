@@ -51,6 +51,8 @@ class DiagnosisStages:
         The band chosen, with the kurtogram (:func:`diagnostics.kurtogram.select_band`).
     fault : FaultIdentification
         The fault type and frequency, with the squared-envelope spectrum analysed (``ses``).
+    detection : FaultDetection
+        The calibrated detection test of every fault comb (:mod:`diagnostics.detection`).
     denoised : ndarray
         The wavelet-denoised record (``DiagnosisConfig.denoise``).
     med : MEDResult
@@ -68,6 +70,7 @@ class DiagnosisStages:
     prewhitened: np.ndarray | None = None
     band: object | None = None
     fault: object | None = None
+    detection: object | None = None
     denoised: np.ndarray | None = None
     med: object | None = None
     events: object | None = None
@@ -114,6 +117,11 @@ class Diagnosis:
     event_method: str | None = None
     #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
     shaft_speed_source: str | None = None
+    # fault detection (diagnostics.detection): statistic of the reported type (of the strongest
+    # candidate when none is reported), its false-alarm p-value, and the threshold it must exceed
+    fault_statistic: float | None = None
+    fault_p_value: float | None = None
+    fault_threshold: float | None = None
     verdict: str = ""
     verdict_code: str = ""
     reasons: tuple = ()
@@ -149,6 +157,9 @@ class Diagnosis:
             "extent_deg": _f(self.extent_deg),
             "extent_ci_deg": None if self.extent_ci_deg is None else [float(b) for b in self.extent_ci_deg],
             "event_method": self.event_method,
+            "fault_statistic": _f(self.fault_statistic),
+            "fault_p_value": _f(self.fault_p_value),
+            "fault_threshold": _f(self.fault_threshold),
             "passages": [{"t_entry_s": p.t_entry_s, "t_exit_s": p.t_exit_s} for p in self.passages],
             "verdict": self.verdict,
             "verdict_code": self.verdict_code,

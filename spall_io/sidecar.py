@@ -45,6 +45,8 @@ def sidecar_labels(rec) -> dict:
         "rpm": rec.rpm,
         "shaft_speed_hz": rec.shaft_speed_hz,
         "bearing": rec.bearing.to_dict(),
+        # the truth in words: a width-0 record is a healthy bearing (varying compliance only)
+        "condition": "healthy" if rec.width_m == 0 else "outer_race_spall",
         "width_mm": round(rec.width_m * 1e3, 12),
         "width_m": rec.width_m,
         "depth_m": rec.depth_m,
