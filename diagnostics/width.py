@@ -168,10 +168,8 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     t_ab = impacts.t_ab_s if impacts.t_ab_s is not None else float("nan")
     ci = impacts.t_ab_ci_s if impacts.t_ab_ci_s is not None else (float("nan"), float("nan"))
     reasons = list(unreliable)
-    if not impacts.detected:
-        reasons.insert(0, Reason(code="too_noisy", value=None, limit=None, detail=impacts.reason))
-    elif not impacts.separable:
-        reasons.insert(0, Reason(code="not_separable", value=None, limit=None, detail=impacts.reason))
+    if impacts.refusal_code is not None:
+        reasons.insert(0, Reason(code=impacts.refusal_code, value=None, limit=None, detail=impacts.reason))
     extent, extent_ci = (None, None)
     if impacts.t_ab_s is not None:
         extent, extent_ci = mapping.extent_rad(t_ab, ci, cage_speed_rad_s=wc,

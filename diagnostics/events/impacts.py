@@ -68,6 +68,9 @@ class ImpactSettings:
         The entry group's peak above the background for the entry to count as clearly present.
     min_quiet_fraction : float in (0, 1)
         Share of the period that must be background (between passages).
+    max_background_spread_db : float > 0
+        The background before the entry must be flat: its 10–90 % level range at most this (10 dB:
+        the HIT-SM gaps span 2–5 dB; a passage whose ringing decays into the next spans tens of dB).
     entry_fraction : float in (0.5, 1)
         Where the exit sits in the window of one period cut around it (0.7: room for entries up to
         0.6 of a period before it).
@@ -95,6 +98,7 @@ class ImpactSettings:
     min_dynamic_range_db: float = 20.0
     min_entry_contrast_db: float = 15.0
     min_quiet_fraction: float = 0.2
+    max_background_spread_db: float = 10.0
     entry_fraction: float = 0.7
     n_bands: int = 3
     agree_tolerance: float = 0.15
@@ -106,7 +110,7 @@ class ImpactSettings:
     def __post_init__(self):
         positive = ("min_band_hz", "min_band_fault_multiple", "smoothing_s", "onset_sigma", "onset_min_db",
                     "major_prominence_db", "min_dynamic_range_db", "min_entry_contrast_db",
-                    "agree_tolerance")
+                    "agree_tolerance", "max_background_spread_db")
         for name in positive:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -143,6 +147,7 @@ class BandReading:
     first_core: int = 0     # first sample of the entry group's core (re-read frame)
     exit_pos: int = 0       # exit peak (re-read frame)
     onset_pos: int = 0      # entry foot (re-read frame)
+    why: str = ""           # why nothing was read (empty when valid)
 
     @property
     def valid(self) -> bool:
@@ -176,6 +181,17 @@ class ImpactEvents:
     detected: bool
     separable: bool
     reason: str | None
+    settings_min_dynamic_range_db: float = 20.0
+
+    @property
+    def refusal_code(self) -> str | None:
+        """``too_noisy`` when no band shows passage events above its background (the events are hidden),
+        ``not_separable`` when events are there but entry and exit cannot be told apart, None when
+        separable (codes of :mod:`diagnostics.verdicts`)."""
+        if self.separable:
+            return None
+        hidden = all(r.dynamic_range_db < self.settings_min_dynamic_range_db for r in self.readings)
+        return "too_noisy" if hidden else "not_separable"
 
     @property
     def averaged_passage(self) -> dict:
@@ -307,9 +323,14 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     thr = bg + max(s.onset_sigma * sigma, s.onset_min_db)
     dyn = float(level.max() - bg)
     rise_s = 1.0 / (band[1] - band[0]) + s.smoothing_s
-    none = BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=None, exit=None, rise_s=rise_s)
-    if dyn < s.min_dynamic_range_db or (level <= thr).mean() < s.min_quiet_fraction:
-        return none
+    def none(why):
+        return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=None, exit=None, rise_s=rise_s,
+                           why=why)
+
+    if dyn < s.min_dynamic_range_db:
+        return none(f"no band shows passage events {s.min_dynamic_range_db:g} dB above the background")
+    if (level <= thr).mean() < s.min_quiet_fraction:
+        return none("the passages leave no quiet gap between them")
     # event cores lie above half the dynamic range (dB); the longest run without one is the gap
     # between passages, so the passage is re-read from the start of that gap
     core = level > bg + 0.5 * dyn
@@ -318,6 +339,12 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     lev = np.roll(level, -start)
     core = np.roll(core, -start)
     first_core = int(np.argmax(core))
+    # the entry is found as a departure from a flat background; where the ringing of one passage
+    # still decays through the gap before the next (a noise-free record, a very lightly damped mode)
+    # there is no such background and the departure would be the filter's skirt or the decay's end
+    gap_level = lev[: max(first_core // 2, 2)]
+    if np.percentile(gap_level, 90) - np.percentile(gap_level, 10) > s.max_background_spread_db:
+        return none("the ringing of each passage decays into the next: no flat background to rise from")
     # entry: walk back from the first core while the level stays significantly above the background
     # (dips shorter than two smoothing lengths do not end the group), then take the foot of the rise
     gap = max(2, round(2 * s.smoothing_s * fs))
@@ -335,7 +362,7 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     # de-stressing, beats of the ringing after the exit swell slowly, the impact does not
     exit_pos = max(groups, key=lambda p: _rise_rate(lev, p))
     if exit_pos <= onset_pos:
-        return none
+        return none("the entry onset is not before the exit")
     contrast = float(lev[groups[0]] - bg) if groups[0] < exit_pos else 0.0
     return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=(onset_pos + start) % n,
                        exit=(exit_pos + start) % n, n_groups=len(groups), rise_s=rise_s,
@@ -398,14 +425,15 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     n = pre + post
     lead = readings[chosen[0]] if chosen else None
     lvl = wins[order[0]].mean(axis=0)
-    common = dict(fs=float(fs), t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs, level=lvl / lvl.max(),
+    common = dict(settings_min_dynamic_range_db=s.min_dynamic_range_db, fs=float(fs),
+                  t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs, level=lvl / lvl.max(),
                   band_hz=tuple(bands[chosen[0] if chosen else order[0]]), n_passages=int(idx.size),
                   readings=tuple(readings))
     if lead is None:
         return ImpactEvents(t_ab_s=None, t_ab_ci_s=None, t_entry_s=np.array([]), t_exit_s=idx / fs,
                             detected=False, separable=False,
-                            reason=f"no band shows passage events {s.min_dynamic_range_db:g} dB above "
-                                   "the background", **common)
+                            reason=max((r.why for r in readings), key=[r.why for r in readings].count),
+                            **common)
     per_band = np.array([readings[k].interval for k in chosen]) / fs
     t_ab = float(np.median(per_band))
     rng = np.random.default_rng(s.seed)
