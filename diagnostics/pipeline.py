@@ -204,9 +204,11 @@ class DiagnosisPipeline:
         stages["width"] = w
         if w.method == "impact_envelope":
             imp = stages["impacts"]
-            passages = tuple(Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(b - a),
-                                     jump_entry=float("nan"), jump_exit=float("nan"), inlier=True)
-                             for a, b in zip(imp.t_entry_s, imp.t_exit_s, strict=True))
+            # passages carry located events only when the path found entry and exit
+            passages = () if imp.t_ab_s is None else tuple(
+                Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(b - a),
+                        jump_entry=float("nan"), jump_exit=float("nan"), inlier=True)
+                for a, b in zip(imp.t_entry_s, imp.t_exit_s, strict=True))
         else:
             passages = tuple(
                 Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),

@@ -28,6 +28,7 @@ __all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "Verdic
 
 #: Reasons that leave a resolution statement possible (the record does not separate A and B).
 SEPARATION_CODES = ("below_resolution", "not_separable", "too_noisy", "entry_off_onset", "exit_not_larger",
+                    "entry_too_weak",
                     "resonance_overlap", "too_uncertain")
 #: Reasons that withhold any statement about the width (the model does not hold).
 MODEL_CODES = ("clipping", "passages_disagree", "resonance_dependence", "model_misfit", "second_defect")
@@ -66,7 +67,11 @@ class VerdictPolicy:
     Parameters
     ----------
     min_samples : float
-        ``below_resolution``: resolution floor of T_AB, samples (spec: ~2 samples).
+        ``below_resolution``: resolution floor of T_AB, samples. The spec's ~2 samples is the floor of
+        a *timing* of two known events; deciding that there are two events needs more: the timing
+        pulse has side lobes ~4 samples out, and for spalls of 0.05–0.2 mm (entry and exit within one
+        sample, their pulses merged into one) the two-pulse fit put A on that side lobe (a cluster of
+        confident widths at T = 4.0–4.7 samples in ``datasets/honesty.toml``). 5 samples is above it.
     min_separation_samples : float
         ``not_separable``: the lower end of T_AB's interval must stay above this many samples.
     min_evidence : (float, float)
@@ -77,6 +82,12 @@ class VerdictPolicy:
     max_onset_offset_samples : float
         ``entry_off_onset``: the fitted entry may lie at most this far from the broadband onset (the
         fine entry grid spans ±1.5 samples around it: at its edge the fit has left the onset).
+    max_exit_to_entry : float
+        ``entry_too_weak``: the exit step may be at most this many times the entry step. Physically
+        2.5–3 (the re-loading ball also takes back the load the others carried); measured on
+        ``datasets/benchmark.toml`` widths of 1–5 mm: 1.4–5.8 (the most at 1 mm, 1800 rpm). A much weaker "entry" is a feature of
+        the passage that is not the ball unloading (a varying-compliance kink, a side lobe of a
+        merged sub-resolution pair): honesty-set false widths had ratios up to 170.
     min_exit_to_entry : float
         ``exit_not_larger``: the exit step must be at least this share of the entry step (physically
         2.5–3 times larger; 0.8 leaves room for noise).
@@ -98,14 +109,16 @@ class VerdictPolicy:
         ``model_misfit``: share of the passage the two-step model may leave unexplained beyond noise.
     bound_max_factor : float
         A resolution bound ``L < X`` is stated only when T_AB is below ``bound_max_factor·min_samples``
-        and the exit is clear; otherwise "not separable" without a bound.
+        and the exit is clear; otherwise "not separable" without a bound. 1: "below resolution" only
+        below the floor itself (a 1 mm spall refused for another reason is not "below resolution").
     """
 
-    min_samples: float = 2.0
+    min_samples: float = 5.0
     min_separation_samples: float = 1.0
     min_evidence: tuple[float, float] = (2.0, 6.0)
     max_onset_offset_samples: float = 1.5
     min_exit_to_entry: float = 0.8
+    max_exit_to_entry: float = 6.0
     resonance_guard_periods: float = 1.5
     max_relative_interval: float = 0.3
     min_inlier_share: float = 0.6
@@ -115,7 +128,7 @@ class VerdictPolicy:
     dependence_shift_relative: float = 0.03
     dependence_clear_margin: float = 0.05
     max_fit_residual: float = 0.03
-    bound_max_factor: float = 2.0
+    bound_max_factor: float = 1.0
 
     def __post_init__(self):
         try:
@@ -166,6 +179,9 @@ def judge(events, *, t_ab_s, ci_s, policy: VerdictPolicy, unreliable=()) -> list
                           detail=f"the fitted entry lies {offset:+.1f} samples from the broadband onset "
                                  "of the passage"))
     ja, jb = abs(events.template_jump_a), abs(events.template_jump_b)
+    if jb > p.max_exit_to_entry * ja:
+        sep.append(Reason(code="entry_too_weak", value=jb / ja, limit=p.max_exit_to_entry,
+                          detail=f"exit/entry step ratio {jb / ja:.1f}, at most {p.max_exit_to_entry:g}"))
     if jb < p.min_exit_to_entry * ja:
         sep.append(Reason(code="exit_not_larger", value=jb / ja, limit=p.min_exit_to_entry,
                           detail=f"exit/entry step ratio {jb / ja:.2f}, need {p.min_exit_to_entry:g}"))
@@ -213,6 +229,7 @@ PLAIN = {
     "too_noisy": "the entry and exit steps are too weak against the noise",
     "entry_off_onset": "the fitted entry is not where the passage's activity begins",
     "exit_not_larger": "the exit step is not larger than the entry step, as it should be",
+    "entry_too_weak": "the entry step is far weaker than the ball's unloading can be",
     "resonance_overlap": "entry and exit overlap in the ringing of a resonance",
     "too_uncertain": "the width would be too uncertain",
     "clipping": "the record is clipped next to the events",

@@ -38,10 +38,18 @@ def test_json_keys_and_outer_race():
 
 
 def test_small_spall_within_15_percent_and_interval_contains_truth():
-    d = _diag(0.5)
+    d = _diag(1.0)
     assert d.resolvable
-    assert d.width_mm == pytest.approx(0.5, rel=0.15)
-    assert d.width_ci_mm[0] <= 0.5 <= d.width_ci_mm[1]
+    assert d.width_mm == pytest.approx(1.0, rel=0.15)
+    assert d.width_ci_mm[0] <= 1.0 <= d.width_ci_mm[1]
+
+
+def test_half_millimetre_is_below_the_two_event_floor_with_a_true_bound():
+    # 0.5 mm at 1500 rpm is 3.3 samples: below the 5-sample floor at which two events can be told
+    # from one merged pulse, so a bound, not a width; the bound holds the truth
+    d = _diag(0.5)
+    assert d.width_mm is None and d.verdict_code == "below_resolution"
+    assert d.width_upper_bound_mm >= 0.5
 
 
 def test_healthy_bearing_reports_no_width():
@@ -95,13 +103,13 @@ def test_no_confident_wrong_width_where_the_evidence_is_weak(width_mm, snr_db, r
         assert d.width_mm is None and d.verdict
 
 
-def test_below_two_samples_is_reported_as_below_resolution():
+def test_below_the_floor_is_reported_as_below_resolution():
     d = _diag(0.25)  # T_AB = 1.8 samples at 15,360 Hz
     assert not d.resolvable and d.width_mm is None
     assert d.verdict_code == "below_resolution" and d.width_upper_bound_mm is not None
     assert "below_resolution" in {r.code for r in d.reasons}
     assert "below_resolution" in [r["code"] for r in d.to_dict()["reasons"]]
-    assert d.min_resolvable_width_mm == pytest.approx(0.2766, rel=0.01)  # 2 samples at 1500 rpm
+    assert d.min_resolvable_width_mm == pytest.approx(0.6914, rel=0.01)  # 5 samples at 1500 rpm
 
 
 @pytest.mark.parametrize("cfg", [{"deconvolution": "med"}, {"denoise": "sure"}])
@@ -122,3 +130,23 @@ def test_unknown_deconvolution_is_a_parameter_error():
         DiagnosisConfig(deconvolution="wiener")
     with pytest.raises(ParameterError, match="denoise='median'; choose None or one of bayes, sure"):
         DiagnosisConfig(denoise="median")
+
+
+def test_no_step_fit_and_no_envelope_events_is_an_answer_not_a_crash(monkeypatch):
+    # the step fit fails (as on honesty record r00071, a healthy 6307 at 1800 rpm, 20 dB) and the
+    # envelope path sees no events: the diagnosis still answers (it crashed once building passages
+    # from no located events)
+    import diagnostics.pipeline as pipeline
+    from spall_core.errors import SignalError
+
+    def no_steps(*args, **kwargs):
+        raise SignalError("no step fits")
+
+    monkeypatch.setattr(pipeline, "locate_events", no_steps)
+    rec = _sim(0.0, 20.0, 0.01)
+    d = DiagnosisPipeline().run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0, bearing="6307", warn=False)
+    imp = d.stages.impacts
+    assert d.width_mm is None and imp is not None and d.event_method == "impact_envelope"
+    # passages only where the path located events (none at all when it found no events)
+    assert len(d.passages) == (0 if imp.t_ab_s is None else imp.t_exit_s.size)
+    d.to_dict()

@@ -44,6 +44,7 @@ def _with(**change):
         (lambda ev: {"evidence_b": 5.0}, "too_noisy", "not_separable"),
         (lambda ev: {"onset_offset_samples": 2.0}, "entry_off_onset", "not_separable"),
         (lambda ev: {"template_jump_b": 0.5 * abs(ev.template_jump_a)}, "exit_not_larger", "not_separable"),
+        (lambda ev: {"template_jump_b": 8.0 * abs(ev.template_jump_a)}, "entry_too_weak", "not_separable"),
         (lambda ev: {"resonance": {"frequency_hz": 1000.0, "q": 20.0}}, "resonance_overlap", "not_separable"),
         (lambda ev: {"t_ab_bootstrap_s": ev.template_t_ab_s * np.linspace(0.5, 1.5, 200)}, "too_uncertain",
          "not_separable"),
@@ -71,7 +72,7 @@ def test_below_resolution_reason_and_bound():
     w, codes = _codes(_with(template_t_ab_s=1.5 / fs, t_ab_bootstrap_s=np.full(200, 1.5 / fs)))
     assert "below_resolution" in codes and w.verdict_code == "below_resolution"
     (r,) = [r for r in w.reasons if r.code == "below_resolution"]
-    assert r.value == pytest.approx(1.5) and r.limit == 2.0
+    assert r.value == pytest.approx(1.5) and r.limit == VerdictPolicy().min_samples
     assert w.width_bound_m is not None and w.width_bound_m >= w.min_resolvable_width_m
 
 
