@@ -86,8 +86,9 @@ class VerdictPolicy:
         ``entry_too_weak``: the exit step may be at most this many times the entry step. Physically
         2.5–3 (the re-loading ball also takes back the load the others carried); measured on
         ``datasets/benchmark.toml`` widths of 1–5 mm: 1.4–5.8 (the most at 1 mm, 1800 rpm). A much
-        weaker "entry" is a feature of the passage that is not the ball unloading (a varying-compliance kink, a side lobe of a
-        merged sub-resolution pair): honesty-set false widths had ratios up to 170.
+        weaker "entry" is a feature of the passage that is not the ball unloading (a
+        varying-compliance kink, a side lobe of a merged sub-resolution pair): honesty-set false
+        widths had ratios up to 170.
     min_exit_to_entry : float
         ``exit_not_larger``: the exit step must be at least this share of the entry step (physically
         2.5–3 times larger; 0.8 leaves room for noise).
