@@ -337,7 +337,8 @@ class JsonlLog:
             raise OutputError(f"--jsonl {self.path}: cannot read ({exc.strerror})") from None
         end = data.rfind(b"\n") + 1
         if end < len(data):  # an interrupted write left an incomplete last line: drop it
-            logger.warning("warning: %s: dropped an incomplete last line (an interrupted run)", self.path)
+            print(f"spall: warning: {self.path}: dropped an incomplete last line (an interrupted run)",
+                  file=sys.stderr)
             try:
                 os.truncate(self.path, end)
             except OSError as exc:
