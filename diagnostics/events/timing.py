@@ -106,15 +106,35 @@ class StepPulse:
         return np.where(inside, out, 0.0)
 
 
+def _tau_grid(half_samples, per_sample):
+    return np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+
+
+def _odd_even_integrals(tau, nu, w_sin, w_cos):
+    """``(Σ sin(2πτν)·w_sin, Σ cos(2πτν)·w_cos)`` over ν for a grid τ symmetric about 0.
+
+    The sums are odd and even in τ, so they are computed for τ ≥ 0 only and mirrored: half the
+    sines and cosines (the cost of the tables, paid on the first diagnosis of a process), and an
+    exactly odd / even table.
+    """
+    mid = tau.size // 2
+    arg = 2.0 * np.pi * np.outer(tau[mid:], nu)
+    s_half = np.sin(arg) @ w_sin
+    c_half = np.cos(arg, out=arg) @ w_cos
+    odd = np.concatenate((-s_half[:0:-1], s_half))
+    even = np.concatenate((c_half[:0:-1], c_half))
+    return odd, even
+
+
 @functools.lru_cache(maxsize=16)
 def _pulse_cached(hp, lp, half_samples, per_sample):
     settings = EventSettings(highpass_fractions=hp, lowpass_fractions=lp, refine_highpass_fractions=None)
     nu = np.linspace(hp[0], lp[1], N_PULSE_FREQUENCIES)
     w = timing_filter_response(nu, settings) * np.gradient(nu)
-    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
-    arg = 2.0 * np.pi * np.outer(tau, nu)
-    value = (np.sin(arg) @ (w / nu)) / np.pi
-    slope = 2.0 * (np.cos(arg) @ w)
+    tau = _tau_grid(half_samples, per_sample)
+    sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
+    value = sin_sum / np.pi
+    slope = 2.0 * cos_sum
     for a in (tau, value, slope):
         a.setflags(write=False)
     return StepPulse(tau, value, slope, 1.0 / per_sample)
@@ -130,9 +150,10 @@ def step_pulse(settings: EventSettings | None = None, *, half_samples: int = 40,
 def _lowpass_step_cached(lp, half_samples, per_sample):
     nu = np.linspace(LOWPASS_STEP_NU_MIN, lp[1], N_PULSE_FREQUENCIES)
     w = (1.0 - _raised_cosine(nu, *lp)) * np.gradient(nu)
-    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
-    value = 0.5 + (np.sin(2.0 * np.pi * np.outer(tau, nu)) @ (w / nu)) / np.pi
-    slope = 2.0 * (np.cos(2.0 * np.pi * np.outer(tau, nu)) @ w)
+    tau = _tau_grid(half_samples, per_sample)
+    sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
+    value = 0.5 + sin_sum / np.pi
+    slope = 2.0 * cos_sum
     for a in (tau, value, slope):
         a.setflags(write=False)
     return StepPulse(tau, value, slope, 1.0 / per_sample)
