@@ -6,6 +6,7 @@ across the band and would bias entry (A) and exit (B) differently (spec: "Zero p
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 
@@ -15,9 +16,27 @@ from scipy import signal as sps
 from diagnostics._checks import as_signal, check_fs
 from spall_core.errors import ParameterError
 
-__all__ = ["bandpass", "check_band"]
+__all__ = ["bandpass", "butter_sos", "check_band"]
 
 log = logging.getLogger(__name__)
+
+
+@functools.lru_cache(maxsize=64)
+def _butter_sos_cached(order, wn, btype, fs):
+    sos = sps.butter(order, wn, btype=btype, fs=fs, output="sos")
+    sos.setflags(write=False)
+    return sos
+
+
+def butter_sos(order: int, wn, btype: str, fs: float | None = None) -> np.ndarray:
+    """``scipy.signal.butter(order, wn, btype, fs=fs, output="sos")``, designed once per process.
+
+    The same few designs recur on every record (the alignment band, the activity high-pass, the
+    band of the record's rate). A copy of the cached design is returned (scipy's filters want a
+    writable array).
+    """
+    wn = tuple(float(w) for w in wn) if np.ndim(wn) else float(wn)
+    return _butter_sos_cached(int(order), wn, btype, None if fs is None else float(fs)).copy()
 
 
 def check_band(band_hz, fs: float, *, name: str = "band_hz") -> tuple[float, float]:
@@ -99,11 +118,11 @@ def bandpass(x, fs, *, band_hz, order: int = 4) -> np.ndarray:
     if lo == 0.0 and hi == 0.5 * fs:
         return np.array(x, dtype=np.float64)
     if lo == 0.0:
-        sos = sps.butter(int(order), hi, btype="lowpass", fs=fs, output="sos")
+        sos = butter_sos(order, hi, "lowpass", fs)
     elif hi == 0.5 * fs:
-        sos = sps.butter(int(order), lo, btype="highpass", fs=fs, output="sos")
+        sos = butter_sos(order, lo, "highpass", fs)
     else:
-        sos = sps.butter(int(order), (lo, hi), btype="bandpass", fs=fs, output="sos")
+        sos = butter_sos(order, (lo, hi), "bandpass", fs)
     # sosfiltfilt's default pad is 3*(2*n_sections+1) samples; it must be shorter than the record.
     padlen = min(3 * (2 * sos.shape[0] + 1), x.size - 1)
     log.debug("band-pass %.1f-%.1f Hz, order %d, zero phase", lo, hi, order)

@@ -20,6 +20,7 @@ from scipy import signal
 from diagnostics.events.passages import Passages, _windows, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
+from diagnostics.filters import butter_sos
 from spall_core.errors import SignalError
 
 __all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
@@ -91,7 +92,7 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
     # A: where the passage's broadband activity starts, of the opposite sign
     t_max = settings.max_angle_fraction * period
     lo = int(max(2, t_b0 - t_max - ENTRY_LEAD))
-    activity = signal.sosfiltfilt(signal.butter(2, ACTIVITY_HIGHPASS, "highpass", output="sos"), template_raw)
+    activity = signal.sosfiltfilt(butter_sos(2, ACTIVITY_HIGHPASS, "highpass"), template_raw)
     cp = lo + _change_point(activity[lo:int(t_b0)])
     # coarse entry: the downward band-limited step in the averaged record around where the activity
     # starts, and right before B (for a small spall A sits there)

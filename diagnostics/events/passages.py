@@ -17,6 +17,7 @@ from scipy import fft as sfft
 from scipy import signal
 
 from diagnostics.events.settings import EventSettings
+from diagnostics.filters import butter_sos
 from spall_core.errors import SignalError
 
 __all__ = [
@@ -123,7 +124,7 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
             f"samples); need >= {MIN_PASSAGES} — use a longer record"
         )
     max_lag = int(max(MIN_ALIGN_LAG, math.ceil(settings.passage_jitter * period)))
-    align_band = signal.butter(4, list(ALIGN_BAND), "bandpass", output="sos")
+    align_band = butter_sos(4, ALIGN_BAND, "bandpass")
     anchors = complete(_align(signal.sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
     if anchors.size < MIN_PASSAGES:
         raise SignalError(f"fewer than {MIN_PASSAGES} passages survive alignment; use a longer record")

@@ -10,13 +10,17 @@ and B alike.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import fft as sfft
 from scipy import signal
 
 from diagnostics._checks import as_signal
 from diagnostics.events.settings import EventSettings
+from diagnostics.filters import butter_sos
 
 __all__ = ["invert_resonance", "resonance_from_template", "resonance_peak"]
 
@@ -38,6 +42,38 @@ AR_RADIUS = (0.5, 0.9995)
 AR_MAX_FREQUENCY_CHANGE = 0.25
 
 
+@functools.lru_cache(maxsize=8)
+def _psd_window(nperseg: int) -> np.ndarray:
+    # the Hann window scaled to a density at fs = 1, exactly as scipy.signal.welch scales it
+    sft = signal.ShortTimeFFT(signal.get_window("hann", nperseg), nperseg - nperseg // 2, 1.0,
+                              fft_mode="onesided", mfft=nperseg, scale_to="psd", phase_shift=None)
+    win = np.array(sft.win)
+    win.setflags(write=False)
+    return win
+
+
+def welch_psd(x, nperseg: int):
+    """``scipy.signal.welch(x, fs=1.0, nperseg=nperseg)`` computed on all segments at once.
+
+    The same segments (half overlap, Hann window, mean removed, one-sided density, mean over
+    segments) in the same floating-point order, so the result is identical bit for bit; scipy (>=
+    1.15) transforms one segment at a time, which dominated this step on long records (8,000
+    segments for 2^18 samples). Records that are not float64 go to scipy itself.
+    """
+    x = np.asarray(x)
+    n = x.size
+    if x.ndim != 1 or x.dtype != np.float64 or not 1 <= nperseg <= n:
+        return signal.welch(x, fs=1.0, nperseg=nperseg)
+    hop = nperseg - nperseg // 2
+    segs = sliding_window_view(x, nperseg)[::hop][: (n - nperseg // 2) // hop]
+    spec = sfft.rfft((segs - np.mean(segs, axis=-1, keepdims=True)) * _psd_window(nperseg), n=nperseg,
+                     axis=-1)
+    pxx = np.ascontiguousarray((spec.real**2 + spec.imag**2).T)  # (frequency, segment), as scipy's
+    pxx[1:-1 if nperseg % 2 == 0 else None] *= 2
+    pxx = pxx.mean(axis=-1) if pxx.shape[-1] > 1 else pxx[:, 0]
+    return sfft.rfftfreq(nperseg, 1.0), pxx
+
+
 def resonance_peak(x, settings: EventSettings, *, period_samples: float):
     """(centre ν, Q, peak-to-median ratio) of a resonance candidate inside the timing band, or None.
 
@@ -47,7 +83,7 @@ def resonance_peak(x, settings: EventSettings, *, period_samples: float):
     :func:`locate_events`).
     """
     nperseg = int(2 ** np.clip(np.floor(np.log2(period_samples)), *NPERSEG_LOG2))
-    f, pxx = signal.welch(x, fs=1.0, nperseg=min(nperseg, x.size))
+    f, pxx = welch_psd(x, min(nperseg, x.size))
     h0, _ = settings.highpass_fractions
     l0, _ = settings.lowpass_fractions
     band = (f >= BAND_START_FACTOR * h0) & (f <= l0)
@@ -98,7 +134,7 @@ def resonance_from_template(template_raw, t_b, nu0, q, n_fit=AR_FIT_SAMPLES):
     if lo + 16 > seg_all.size:
         return nu0, q
     band = (max(AR_BAND[0] * nu0, 0.01), min(AR_BAND[1] * nu0, 0.49))
-    sos = signal.butter(2, [2 * band[0], 2 * band[1]], "bandpass", output="sos")
+    sos = butter_sos(2, (2 * band[0], 2 * band[1]), "bandpass")
     y = signal.sosfiltfilt(sos, seg_all)[lo:lo + n_fit]
     a = np.column_stack([y[1:-1], y[:-2]])
     coef, *_ = np.linalg.lstsq(a, y[2:], rcond=None)

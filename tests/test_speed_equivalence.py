@@ -1,0 +1,73 @@
+"""The faster forms of the diagnosis's kernels give the numbers of the plain forms they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from diagnostics.events.resonance import welch_psd
+from diagnostics.events.settings import EventSettings
+from diagnostics.events.timing import N_PULSE_FREQUENCIES, lowpass_step, step_pulse, timing_filter_response
+from diagnostics.filters import butter_sos
+
+
+@pytest.mark.parametrize("n", [64, 65, 1000, 8192, 8193, 65536])
+@pytest.mark.parametrize("nperseg", [64, 128, 512])
+def test_welch_psd_is_scipys_welch_bit_for_bit(n, nperseg):
+    rng = np.random.default_rng(n + nperseg)
+    x = 3.0 * rng.standard_normal(n) + 1.0 + np.sin(0.3 * np.arange(n))
+    nperseg = min(nperseg, n)
+    f0, p0 = signal.welch(x, fs=1.0, nperseg=nperseg)
+    f1, p1 = welch_psd(x, nperseg)
+    assert np.array_equal(f0, f1) and np.array_equal(p0, p1)
+
+
+def test_welch_psd_leaves_other_dtypes_to_scipy():
+    x = np.random.default_rng(0).standard_normal(4096).astype(np.float32)
+    _, p0 = signal.welch(x, fs=1.0, nperseg=256)
+    _, p1 = welch_psd(x, 256)
+    assert p1.dtype == p0.dtype == np.float32 and np.array_equal(p0, p1)
+
+
+def _direct_pulse(settings, half_samples=40, per_sample=64):
+    # the defining integrals over the whole tau grid (no symmetry used)
+    hp, lp = settings.highpass_fractions, settings.lowpass_fractions
+    nu = np.linspace(hp[0], lp[1], N_PULSE_FREQUENCIES)
+    w = timing_filter_response(nu, settings) * np.gradient(nu)
+    tau = np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
+    arg = 2.0 * np.pi * np.outer(tau, nu)
+    return tau, (np.sin(arg) @ (w / nu)) / np.pi, 2.0 * (np.cos(arg) @ w)
+
+
+@pytest.mark.parametrize("highpass", [None, (0.29, 0.33)])
+def test_step_pulse_tables_equal_the_direct_integrals_and_are_odd_even(highpass):
+    s = EventSettings() if highpass is None else EventSettings(highpass_fractions=highpass,
+                                                                 refine_highpass_fractions=None)
+    p = step_pulse(s)
+    tau, value, slope = _direct_pulse(s)
+    assert np.array_equal(p.tau, tau)
+    np.testing.assert_allclose(p.value, value, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(p.slope, slope, rtol=0, atol=1e-13)
+    mid = p.tau.size // 2
+    assert p.value[mid] == 0.0
+    assert np.array_equal(p.value[:mid][::-1], -p.value[mid + 1:])
+    assert np.array_equal(p.slope[:mid][::-1], p.slope[mid + 1:])
+
+
+def test_lowpass_step_rises_from_0_to_1_through_one_half_at_the_step():
+    s = lowpass_step(EventSettings())
+    mid = s.tau.size // 2
+    assert s.value[mid] == 0.5
+    assert abs(s.value[0]) < 0.02 and abs(s.value[-1] - 1.0) < 0.02
+    np.testing.assert_allclose(s.value[:mid][::-1] - 0.5, 0.5 - s.value[mid + 1:], rtol=0, atol=1e-15)
+
+
+def test_butter_sos_is_scipys_design_and_each_caller_gets_its_own_copy():
+    ref = signal.butter(4, [0.1, 0.3], "bandpass", output="sos")
+    a = butter_sos(4, (0.1, 0.3), "bandpass")
+    assert np.array_equal(a, ref)
+    a[:] = 0.0
+    assert np.array_equal(butter_sos(4, [0.1, 0.3], "bandpass"), ref)
+    assert np.array_equal(butter_sos(2, 3000.0, "highpass", 15360.0),
+                          signal.butter(2, 3000.0, "highpass", fs=15360.0, output="sos"))
