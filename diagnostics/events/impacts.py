@@ -28,6 +28,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy import signal as sps
 
+from diagnostics.filters import butter_sos
 from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["BandReading", "FiniteBallMapping", "ImpactEvents", "ImpactSettings", "candidate_bands",
@@ -203,7 +204,7 @@ def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = No
 
 
 def _squared_envelope(x, fs, band):
-    sos = sps.butter(4, band, btype="bandpass", fs=fs, output="sos")
+    sos = butter_sos(4, band, "bandpass", fs)
     return np.abs(sps.hilbert(sps.sosfiltfilt(sos, x))) ** 2
 
 

@@ -19,7 +19,9 @@ from scipy import fft as sfft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.events.settings import EventSettings
 
-__all__ = ["StepPulse", "lowpass_step", "step_pulse", "timing_filter_response", "timing_signal"]
+__all__ = [
+    "StepPulse", "lowpass_step", "step_pulse", "timing_filter_response", "timing_signal", "warm_tables",
+]
 
 #: Zero padding on each side of the record before the FFT filter (samples): longer than the timing
 #: pulse's support (±40 samples tabulated, the lobes decay within ~10), so no wrap-around reaches the
@@ -162,3 +164,14 @@ def _lowpass_step_cached(lp, half_samples, per_sample):
 def lowpass_step(settings, *, half_samples=40, per_sample=64):
     """Unit step through the low-pass part of the timing filter only (for coarse onsets)."""
     return _lowpass_step_cached(tuple(settings.lowpass_fractions), half_samples, per_sample)
+
+
+def warm_tables(settings: EventSettings | None = None) -> None:
+    """Tabulate now the pulses the two-event fit of ``settings`` will use (first pass, coarse step,
+    refinement pass), e.g. once in a process that forks workers, so that none of them pays for it."""
+    s = EventSettings() if settings is None else settings
+    step_pulse(s)
+    lowpass_step(s)
+    if s.refine_highpass_fractions is not None:
+        step_pulse(EventSettings(highpass_fractions=s.refine_highpass_fractions,
+                                 lowpass_fractions=s.lowpass_fractions, refine_highpass_fractions=None))

@@ -423,7 +423,8 @@ def run(args) -> int:
                 _diagnose_task,
                 tasks,
                 workers=min(workers, len(tasks)),
-                preload=("diagnostics.pipeline", "spall_io.reading", "spall.cli.diagnose"),
+                preload=("diagnostics.pipeline", "spall_io.reading", "spall.cli.diagnose",
+                         "spall.cli._warm_diagnose"),
             )
         else:
             batches = ([_diagnose_task(t)] for t in tasks)
