@@ -71,3 +71,37 @@ def test_butter_sos_is_scipys_design_and_each_caller_gets_its_own_copy():
     assert np.array_equal(butter_sos(4, [0.1, 0.3], "bandpass"), ref)
     assert np.array_equal(butter_sos(2, 3000.0, "highpass", 15360.0),
                           signal.butter(2, 3000.0, "highpass", fs=15360.0, output="sos"))
+
+
+def _fresh_tables(settings):
+    from diagnostics.events import timing
+
+    timing._pulse_cached.cache_clear()
+    timing._lowpass_step_cached.cache_clear()
+    return timing.step_pulse(settings), timing.lowpass_step(settings)
+
+
+def test_tables_stored_on_disk_come_back_bit_for_bit_and_a_bad_file_is_recomputed(tmp_path, monkeypatch):
+    monkeypatch.setenv("SPALL_CACHE_DIR", str(tmp_path / "cache"))
+    s = EventSettings(highpass_fractions=(0.25, 0.3), refine_highpass_fractions=None)
+    computed = _fresh_tables(s)
+    files = sorted((tmp_path / "cache").glob("timing-*.npz"))
+    assert len(files) == 2
+    loaded = _fresh_tables(s)
+    for a, b in zip(computed, loaded, strict=True):
+        assert a is not b and np.array_equal(a.value, b.value) and np.array_equal(a.slope, b.slope)
+    for f in files:
+        f.write_bytes(b"not an npz")
+    again = _fresh_tables(s)
+    assert np.array_equal(again[0].value, computed[0].value)
+    assert all(f.stat().st_size > 1000 for f in files)  # rewritten whole
+    _fresh_tables(EventSettings())  # leave the process's own caches as the rest of the tests expect
+
+
+def test_an_empty_cache_dir_turns_the_disk_cache_off(tmp_path, monkeypatch):
+    monkeypatch.setenv("SPALL_CACHE_DIR", "")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    s = EventSettings(highpass_fractions=(0.26, 0.3), refine_highpass_fractions=None)
+    p, _ = _fresh_tables(s)
+    assert np.array_equal(p.tau, _direct_pulse(s)[0])
+    assert not any(tmp_path.rglob("*.npz"))

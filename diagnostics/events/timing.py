@@ -11,7 +11,12 @@ the fit is free of filter delay.
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
+import tempfile
+import zipfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy import fft as sfft
@@ -108,6 +113,61 @@ class StepPulse:
         return np.where(inside, out, 0.0)
 
 
+def cache_dir() -> Path | None:
+    """Where tabulated pulses are kept between processes, or None (``SPALL_CACHE_DIR=""``).
+
+    ``$SPALL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spall``, else ``~/.cache/spall``.
+    """
+    env = os.environ.get("SPALL_CACHE_DIR")
+    if env is not None:
+        return Path(env) if env.strip() else None
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "spall"
+
+
+@functools.cache
+def _source_digest() -> str:
+    # a table is valid for the code that computed it: any edit of this module invalidates them all
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+
+
+def _disk_tables(kind: str, params: tuple, n_tau: int, compute):
+    """``compute() -> (value, slope)``, stored once per machine in :func:`cache_dir`.
+
+    The tables cost a few tenths of a second of sines and cosines, in every new process (each
+    ``spall diagnose`` run, each pool worker); loading them back takes about a millisecond. The
+    stored arrays are the computed ones, bit for bit. A missing, unreadable or unwritable cache
+    only means computing them again.
+    """
+    folder = cache_dir()
+    path = None
+    if folder is not None:
+        key = repr((kind, params, N_PULSE_FREQUENCIES, LOWPASS_STEP_NU_MIN, np.__version__, _source_digest()))
+        path = folder / f"timing-{kind}-{hashlib.sha256(key.encode()).hexdigest()[:24]}.npz"
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                value, slope = z["value"], z["slope"]
+            if value.shape == slope.shape == (n_tau,) and value.dtype == slope.dtype == np.float64:
+                return value, slope
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            pass
+    value, slope = compute()
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
+            try:
+                with os.fdopen(fd, "wb") as f:
+                    np.savez(f, value=value, slope=slope)
+                os.replace(tmp, path)
+            except BaseException:
+                os.unlink(tmp)
+                raise
+        except OSError:
+            pass
+    return value, slope
+
+
 def _tau_grid(half_samples, per_sample):
     return np.arange(-half_samples * per_sample, half_samples * per_sample + 1) / per_sample
 
@@ -134,9 +194,12 @@ def _pulse_cached(hp, lp, half_samples, per_sample):
     nu = np.linspace(hp[0], lp[1], N_PULSE_FREQUENCIES)
     w = timing_filter_response(nu, settings) * np.gradient(nu)
     tau = _tau_grid(half_samples, per_sample)
-    sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
-    value = sin_sum / np.pi
-    slope = 2.0 * cos_sum
+
+    def compute():
+        sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
+        return sin_sum / np.pi, 2.0 * cos_sum
+
+    value, slope = _disk_tables("pulse", (hp, lp, half_samples, per_sample), tau.size, compute)
     for a in (tau, value, slope):
         a.setflags(write=False)
     return StepPulse(tau, value, slope, 1.0 / per_sample)
@@ -153,9 +216,12 @@ def _lowpass_step_cached(lp, half_samples, per_sample):
     nu = np.linspace(LOWPASS_STEP_NU_MIN, lp[1], N_PULSE_FREQUENCIES)
     w = (1.0 - _raised_cosine(nu, *lp)) * np.gradient(nu)
     tau = _tau_grid(half_samples, per_sample)
-    sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
-    value = 0.5 + sin_sum / np.pi
-    slope = 2.0 * cos_sum
+
+    def compute():
+        sin_sum, cos_sum = _odd_even_integrals(tau, nu, w / nu, w)
+        return 0.5 + sin_sum / np.pi, 2.0 * cos_sum
+
+    value, slope = _disk_tables("lowpass-step", (lp, half_samples, per_sample), tau.size, compute)
     for a in (tau, value, slope):
         a.setflags(write=False)
     return StepPulse(tau, value, slope, 1.0 / per_sample)
