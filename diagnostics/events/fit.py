@@ -216,14 +216,16 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
     heights = np.zeros(len(grid))
     for i, t in enumerate(grid):
         m = (n > t - before) & (n < t + after)
-        if m.sum() < 5:
+        n_in = int(np.count_nonzero(m))
+        if n_in < 5:
             continue
-        base = np.column_stack([np.ones(m.sum()), n[m] - t])
-        full = np.column_stack([base, step(n[m] - t)])
-        c0, *_ = np.linalg.lstsq(base, y[m], rcond=None)
-        c1, *_ = np.linalg.lstsq(full, y[m], rcond=None)
-        r0 = y[m] - base @ c0
-        r1 = y[m] - full @ c1
+        ym, rel = y[m], n[m] - t
+        base = np.column_stack([np.ones(n_in), rel])
+        full = np.column_stack([base, step(rel)])
+        c0, *_ = np.linalg.lstsq(base, ym, rcond=None)
+        c1, *_ = np.linalg.lstsq(full, ym, rcond=None)
+        r0 = ym - base @ c0
+        r1 = ym - full @ c1
         if np.sign(c1[2]) == sign:
             shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
             heights[i] = abs(c1[2])
