@@ -112,3 +112,14 @@ def test_batch_usage_errors(folder, capsys):
     assert main(["diagnose", str(folder / "*.nothing"), *RIG]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no readable data file matches" in err[0]
+
+
+def test_pool_reads_relative_paths_from_the_commands_folder(folder, monkeypatch, capsys):
+    # the pool's workers fork from a server that may have started in another folder (an earlier run
+    # in this process): relative names are still read from where the command runs
+    first = [str(folder / "a.npz"), str(folder / "b.npz")]
+    assert main(["diagnose", *first, "--workers", "2", "--json", *RIG]) == 0
+    capsys.readouterr()
+    monkeypatch.chdir(folder)
+    assert main(["diagnose", "c.npz", "d.npz", "--workers", "2", "--json", *RIG]) == 0
+    assert [d["file"] for d in _json_lines(capsys.readouterr().out)] == ["c.npz", "d.npz"]

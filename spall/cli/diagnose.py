@@ -25,10 +25,11 @@ examples (the files are those the examples of `spall simulate --help` write):
   spall diagnose noisy.npz raw.npz --json        # one JSON object per file per line
   spall diagnose inband.wav --shaft-hz 25 --bearing my_bearing.json --out results/ --force
   spall diagnose 1797_OR@6_21_DE12.npz           # CWRU: rate, speed and bearing known for this file
-  spall diagnose recordings/ --fs 51200 --rpm 1200 --bearing 6205 --jsonl results.jsonl
-  spall diagnose 'site_a/**/*.wav' --workers 2 --json   # a quoted glob, expanded by spall
+  spall diagnose rig_2mm.csv noisy.npz inband.wav --workers 2 --jsonl results.jsonl
+  spall diagnose 'rig_*.csv' --json              # a quoted glob, expanded by spall ('**' = any depth)
 
-Many files: a folder stands for the data files in it (.csv .txt .tsv .dat .wav .mat .npz; a sidecar
+Many files (e.g. spall diagnose recordings/ --fs 51200 --rpm 1200 --bearing 6205 --jsonl r.jsonl):
+a folder stands for the data files in it (.csv .txt .tsv .dat .wav .mat .npz; a sidecar
 .json beside its data file is read with it), a quoted glob for its matches (** = any depth). Files
 are diagnosed by --workers processes (default: every core; 1 = in this process) or on a Dask cluster
 (--dask tcp://HOST:8786, whose workers see the files at the same paths); results are printed in the
@@ -415,6 +416,10 @@ def run(args) -> int:
         workers = args.workers or default_workers()
         remote = args.dask is not None
         capture = remote or (workers > 1 and len(files) > 1)
+        if remote:  # Dask workers see the files at the same absolute paths, not from our folder
+            files = [os.path.abspath(f) for f in files]
+            options["out"] = None if args.out is None else os.path.abspath(args.out)
+        # (pool workers start in this process's folder: multiprocessing passes it to each of them)
         tasks = [{"index": i, "path": f, "options": options, "capture": capture} for i, f in enumerate(files)]
         if remote:
             batches = run_dask(_diagnose_task, tasks, address=args.dask)
