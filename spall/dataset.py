@@ -127,7 +127,9 @@ def _manifest_csv(rows: Iterable[Mapping]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(_COLUMN_NAMES)
     for row in rows:
-        w.writerow([_fmt(row[c]) for c in _COLUMN_NAMES])
+        # a journal written before a parameter existed (the realistic keys): its default
+        w.writerow([_fmt(row[c] if c in row or c not in PARAMETERS else PARAMETERS[c].default)
+                    for c in _COLUMN_NAMES])
     return buf.getvalue()
 
 

@@ -359,3 +359,16 @@ def test_dask_local_cluster_matches_the_pool_run(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "4/4 records" in err and "rec/s, dask)" in err
     assert tree(tmp_path / "dask") == tree(tmp_path / "pool")
+
+
+def test_manifest_rows_from_an_older_journal_get_the_new_parameters_defaults():
+    # a dataset journalled before the realistic-path keys existed resumes (it raised KeyError once)
+    from spall.dataset import _COLUMN_NAMES, _manifest_csv
+    from spall.recipe import PARAMETERS
+
+    row = {c: 1 for c in _COLUMN_NAMES if c not in ("realistic", "n_modes")}
+    text = _manifest_csv([row])
+    header, values = (line.split(",") for line in text.strip().splitlines())
+    got = dict(zip(header, values, strict=True))
+    assert got["realistic"] == str(PARAMETERS["realistic"].default)
+    assert got["n_modes"] == str(PARAMETERS["n_modes"].default)
