@@ -427,7 +427,8 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     lead = readings[chosen[0]] if chosen else None
     lvl = wins[order[0]].mean(axis=0)
     common = dict(settings_min_dynamic_range_db=s.min_dynamic_range_db, fs=float(fs),
-                  t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs, level=lvl / lvl.max(),
+                  t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs,
+                  level=lvl / lvl.max() if lvl.max() > 0 else lvl,
                   band_hz=tuple(bands[chosen[0] if chosen else order[0]]), n_passages=int(idx.size),
                   readings=tuple(readings))
     if lead is None:
@@ -446,7 +447,7 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     lo, hi = min(lo, t_ab), max(hi, t_ab)
 
     def close(v):
-        return abs(v / t_ab - 1) <= s.agree_tolerance
+        return t_ab > 0 and abs(v / t_ab - 1) <= s.agree_tolerance
 
     clear_entry = [readings[k].n_groups >= 2 and readings[k].entry_contrast_db >= s.min_entry_contrast_db
                    for k in chosen]
