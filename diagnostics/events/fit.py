@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from diagnostics.events.passages import Passages, _windows, average
+from diagnostics.events.passages import Passages, _change_point, _windows, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
 from diagnostics.filters import butter_sos
@@ -153,25 +153,6 @@ def fit_residual(fit: TwoEventFit) -> float:
 
 # ---------------------------------------------------------------------------------------------------
 # the pieces
-def _change_point(y):
-    """Index where the variance of ``y`` changes most (maximum-likelihood two-segment split)."""
-    n = y.size
-    if n < 6:
-        return n // 2
-    c1 = np.cumsum(y * y)
-    total = c1[-1]
-    k = np.arange(2, n - 2)
-    v1 = c1[k - 1] / k
-    v2 = (total - c1[k - 1]) / (n - k)
-    eps = 1e-12 * (total / n + 1e-300)
-    cost = k * np.log(v1 + eps) + (n - k) * np.log(v2 + eps)
-    # only a rise in activity marks an entry
-    cost = np.where(v2 > v1, cost, np.inf)
-    if not np.isfinite(cost).any():
-        return n // 2
-    return int(k[np.argmin(cost)])
-
-
 def _pair_design(pulse, n, t_a, t_b):
     """Columns ``p(n − tA), p(n − tB)``: the two steps of one passage."""
     return np.column_stack([pulse(n - t_a), pulse(n - t_b)])
