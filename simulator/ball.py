@@ -53,7 +53,7 @@ import math
 import numba
 import numpy as np
 
-from simulator.defect import _FASTMATH, _cage_angle, _depth_t, _rotate
+from simulator.defect import _FASTMATH, _cage_angle, _depth_t, _fluctuation_tables, _rotate
 
 __all__ = [
     "STEEL_DENSITY_KG_M3",
@@ -330,17 +330,9 @@ def integrate_inertia(
     cf = math.cos(w0 * h)
     sf = math.sin(w0 * h)
     nfl = fl.shape[0]
-    amp = np.empty(nfl)
-    rc = np.empty(nfl)
-    rs = np.empty(nfl)
+    amp, rc, rs, sin_ph = _fluctuation_tables(fl, h)
     fcos = np.empty(nfl)
     fsin = np.empty(nfl)
-    sin_ph = 0.0
-    for q in range(nfl):
-        amp[q] = fl[q, 0] / fl[q, 1]
-        rc[q] = math.cos(0.5 * fl[q, 1] * h)
-        rs[q] = math.sin(0.5 * fl[q, 1] * h)
-        sin_ph += amp[q] * math.sin(fl[q, 2])
     th0 = th
     resync = True
     for i in range(n_steps):

@@ -165,6 +165,24 @@ def _cage_angle(t, w0, a, tm, fl):
     return w0 * th
 
 
+@numba.njit(cache=True)
+def _fluctuation_tables(fl, h):
+    """Per component q of the speed fluctuation (rows of ``fl``: ε·ω0-relative amplitude, angular
+    frequency, phase): its angle amplitude ``amp``, the half-step rotation ``rc, rs`` and the sum of
+    ``amp·sin(phase)`` that anchors the cage angle at t = 0."""
+    nfl = fl.shape[0]
+    amp = np.empty(nfl)
+    rc = np.empty(nfl)
+    rs = np.empty(nfl)
+    sin_ph = 0.0
+    for q in range(nfl):
+        amp[q] = fl[q, 0] / fl[q, 1]
+        rc[q] = math.cos(0.5 * fl[q, 1] * h)
+        rs[q] = math.sin(0.5 * fl[q, 1] * h)
+        sin_ph += amp[q] * math.sin(fl[q, 2])
+    return amp, rc, rs, sin_ph
+
+
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
 def _rotate(c, s, d):
     """cos/sin of (θ + d) from those of θ, for a small increment d (|d| < ~1e-2 rad)."""
@@ -365,17 +383,9 @@ def integrate_profile(
     # fluctuation's sinusoids advance by rotation too; re-anchored exactly every 256 steps and after
     # every split step. Saves ~10 transcendental calls per step.
     nfl = fl.shape[0]
-    amp = np.empty(nfl)
-    rc = np.empty(nfl)
-    rs = np.empty(nfl)
+    amp, rc, rs, sin_ph = _fluctuation_tables(fl, h)
     fcos = np.empty(nfl)
     fsin = np.empty(nfl)
-    sin_ph = 0.0
-    for q in range(nfl):
-        amp[q] = fl[q, 0] / fl[q, 1]
-        rc[q] = math.cos(0.5 * fl[q, 1] * h)
-        rs[q] = math.sin(0.5 * fl[q, 1] * h)
-        sin_ph += amp[q] * math.sin(fl[q, 2])
     th0 = th
     resync = True
     for i in range(n_steps):
