@@ -636,9 +636,11 @@ def _generate_locked(recipe, out, specs, *, fmt, workers, dask_address, progress
                         "--out must be on a file system shared by the workers, at the same path"
                     )
                 good.append(row)
-            journal.append(good)
+            # done before the journal: a Ctrl-C between the two then leaves the manifest listing at
+            # least every journalled record (each file is complete before its row arrives)
             for row in good:
                 done[row["id"]] = row
+            journal.append(good)
             n_generated += len(good)
             if progress is not None:
                 progress(len(done), len(specs))
