@@ -28,7 +28,7 @@ __all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "Verdic
 
 #: Reasons that leave a resolution statement possible (the record does not separate A and B).
 SEPARATION_CODES = ("below_resolution", "not_separable", "too_noisy", "entry_off_onset", "exit_not_larger",
-                    "entry_too_weak",
+                    "entry_too_weak", "no_entry_event",
                     "resonance_overlap", "too_uncertain")
 #: Reasons that withhold any statement about the width (the model does not hold).
 MODEL_CODES = ("clipping", "passages_disagree", "resonance_dependence", "model_misfit", "second_defect")
@@ -89,6 +89,15 @@ class VerdictPolicy:
         weaker "entry" is a feature of the passage that is not the ball unloading (a
         varying-compliance kink, a side lobe of a merged sub-resolution pair): honesty-set false
         widths had ratios up to 170.
+    min_entry_activity : float
+        ``no_entry_event``: the raw averaged passage at the fitted entry must carry at least this
+        many times the mean square of the stretch before it
+        (:func:`diagnostics.events.activity.entry_activity`: ≈ 1 when nothing happens at A). The
+        timing signal's pulse has side lobes, so a single event — a sub-resolution spall, a
+        varying-compliance kink — offers the fit an "entry" a few samples before it where the raw
+        passage is quiet. Measured: 1st percentile 20 on the 446 widths of 0.5–5 mm spalls in
+        ``datasets/benchmark.toml``; 0.95–7.2 on 9 of the 10 confident wrong widths of
+        ``datasets/honesty.toml`` (0.02–0.3 mm).
     min_exit_to_entry : float
         ``exit_not_larger``: the exit step must be at least this share of the entry step (physically
         2.5–3 times larger; 0.8 leaves room for noise).
@@ -120,6 +129,7 @@ class VerdictPolicy:
     max_onset_offset_samples: float = 1.5
     min_exit_to_entry: float = 0.8
     max_exit_to_entry: float = 6.0
+    min_entry_activity: float = 10.0
     resonance_guard_periods: float = 1.5
     max_relative_interval: float = 0.3
     min_inlier_share: float = 0.6
@@ -183,6 +193,11 @@ def judge(events, *, t_ab_s, ci_s, policy: VerdictPolicy, unreliable=()) -> list
     if jb > p.max_exit_to_entry * ja:
         sep.append(Reason(code="entry_too_weak", value=jb / ja, limit=p.max_exit_to_entry,
                           detail=f"exit/entry step ratio {jb / ja:.1f}, at most {p.max_exit_to_entry:g}"))
+    act = events.entry_activity
+    if not act >= p.min_entry_activity:  # nan (no room for the windows) fails too
+        sep.append(Reason(code="no_entry_event", value=act, limit=p.min_entry_activity,
+                          detail=f"the raw passage at the fitted entry carries {act:.1f}× the mean square "
+                                 f"of the stretch before it; need {p.min_entry_activity:g}×"))
     if jb < p.min_exit_to_entry * ja:
         sep.append(Reason(code="exit_not_larger", value=jb / ja, limit=p.min_exit_to_entry,
                           detail=f"exit/entry step ratio {jb / ja:.2f}, need {p.min_exit_to_entry:g}"))
@@ -231,6 +246,7 @@ PLAIN = {
     "entry_off_onset": "the fitted entry is not where the passage's activity begins",
     "exit_not_larger": "the exit step is not larger than the entry step, as it should be",
     "entry_too_weak": "the entry step is far weaker than the ball's unloading can be",
+    "no_entry_event": "nothing happens where the entry was fitted: the passage shows one event, not two",
     "resonance_overlap": "entry and exit overlap in the ringing of a resonance",
     "too_uncertain": "the width would be too uncertain",
     "clipping": "the record is clipped next to the events",

@@ -45,6 +45,8 @@ def _with(**change):
         (lambda ev: {"onset_offset_samples": 2.0}, "entry_off_onset", "not_separable"),
         (lambda ev: {"template_jump_b": 0.5 * abs(ev.template_jump_a)}, "exit_not_larger", "not_separable"),
         (lambda ev: {"template_jump_b": 8.0 * abs(ev.template_jump_a)}, "entry_too_weak", "not_separable"),
+        (lambda ev: {"entry_activity": 3.0}, "no_entry_event", "not_separable"),
+        (lambda ev: {"entry_activity": float("nan")}, "no_entry_event", "not_separable"),
         (lambda ev: {"resonance": {"frequency_hz": 1000.0, "q": 20.0}}, "resonance_overlap", "not_separable"),
         (lambda ev: {"t_ab_bootstrap_s": ev.template_t_ab_s * np.linspace(0.5, 1.5, 200)}, "too_uncertain",
          "not_separable"),

@@ -58,6 +58,9 @@ class EventAnalysis:
         The inverted in-band resonance (``frequency_hz``, ``q``), if any.
     secondary_events : int
         Other strong pulse groups in the passage (a second defect?).
+    entry_activity : float
+        Mean square of the raw averaged passage at A over that of the stretch before A
+        (:func:`diagnostics.events.activity.entry_activity`): ≈ 1 when nothing happens at A.
     alternative_t_ab_s, alternative_fit_residual : float or None
         T_AB and fit residual of the other reading (resonance inverted or not), when a resonance
         candidate was tried.
@@ -93,6 +96,7 @@ class EventAnalysis:
     fit_residual: float
     resonance: dict | None
     secondary_events: int
+    entry_activity: float
     notes: tuple[str, ...] = field(default=())
     settings: EventSettings = field(default_factory=EventSettings)
     alternative_t_ab_s: float | None = None
@@ -117,6 +121,7 @@ class EventAnalysis:
             "noise_rms": self.noise_rms,
             "resonance": self.resonance,
             "secondary_events": self.secondary_events,
+            "entry_activity": self.entry_activity,
             "t_ab_s": self.t_ab_s.tolist(),
             "notes": list(self.notes),
             "settings": self.settings.to_dict(),

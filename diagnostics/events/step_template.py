@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from diagnostics.events.activity import entry_activity
 from diagnostics.events.analysis import EventAnalysis
 from diagnostics.events.bootstrap import bootstrap_t_ab
 from diagnostics.events.fit import fit_residual, fit_two_events, refine_fit
@@ -60,5 +61,6 @@ def analyse(source, fs, period, settings: EventSettings, resonance: dict | None,
         period_s=period_fit / fs, fault_frequency_hz=fs / period_fit, fs_hz=fs, template=fit.template,
         template_raw=passages.template_raw, timing=fit.y, noise_rms=fit.noise_rms,
         fit_residual=fit_residual(fit), resonance=resonance, secondary_events=secondary,
+        entry_activity=entry_activity(passages.template_raw, boot.t_a, boot.t_b),
         notes=tuple(notes), settings=settings,
     )
