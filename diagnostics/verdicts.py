@@ -69,9 +69,12 @@ class VerdictPolicy:
     min_samples : float
         ``below_resolution``: resolution floor of T_AB, samples. The spec's ~2 samples is the floor of
         a *timing* of two known events; deciding that there are two events needs more: the timing
-        pulse has side lobes ~4 samples out, and for spalls of 0.05–0.2 mm (entry and exit within one
-        sample, their pulses merged into one) the two-pulse fit put A on that side lobe (a cluster of
-        confident widths at T = 4.0–4.7 samples in ``datasets/honesty.toml``). 5 samples is above it.
+        pulse has side lobes ~4 samples out, and for spalls whose entry and exit lie within a few
+        samples the two-pulse fit reads the merged pulse as two events further apart: spalls of
+        0.05–0.2 mm (T ≤ 1.4 samples) read as 4.0–4.7 samples (a cluster of confident widths in
+        ``datasets/honesty.toml`` under a 4-sample floor), 0.45 mm (2.7 samples) as 5.05, 0.5 mm
+        (4.5 samples) as 5.2 (both confident wrong widths under a 5-sample floor). 6 samples is above
+        all of them; the 1 mm spalls at 1800 rpm (6.0 samples) read 6.2 and keep their widths.
     min_separation_samples : float
         ``not_separable``: the lower end of T_AB's interval must stay above this many samples.
     min_evidence : (float, float)
@@ -123,7 +126,7 @@ class VerdictPolicy:
         below the floor itself (a 1 mm spall refused for another reason is not "below resolution").
     """
 
-    min_samples: float = 5.0
+    min_samples: float = 6.0
     min_separation_samples: float = 1.0
     min_evidence: tuple[float, float] = (2.0, 6.0)
     max_onset_offset_samples: float = 1.5

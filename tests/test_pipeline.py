@@ -45,7 +45,7 @@ def test_small_spall_within_15_percent_and_interval_contains_truth():
 
 
 def test_half_millimetre_is_below_the_two_event_floor_with_a_true_bound():
-    # 0.5 mm at 1500 rpm is 3.3 samples: below the 5-sample floor at which two events can be told
+    # 0.5 mm at 1500 rpm is 3.3 samples: below the 6-sample floor at which two events can be told
     # from one merged pulse, so a bound, not a width; the bound holds the truth
     d = _diag(0.5)
     assert d.width_mm is None and d.verdict_code == "below_resolution"
@@ -109,7 +109,7 @@ def test_below_the_floor_is_reported_as_below_resolution():
     assert d.verdict_code == "below_resolution" and d.width_upper_bound_mm is not None
     assert "below_resolution" in {r.code for r in d.reasons}
     assert "below_resolution" in [r["code"] for r in d.to_dict()["reasons"]]
-    assert d.min_resolvable_width_mm == pytest.approx(0.6914, rel=0.01)  # 5 samples at 1500 rpm
+    assert d.min_resolvable_width_mm == pytest.approx(0.8297, rel=0.01)  # 6 samples at 1500 rpm
 
 
 @pytest.mark.parametrize("cfg", [{"deconvolution": "med"}, {"denoise": "sure"}])

@@ -60,8 +60,8 @@ def test_weak_entry_is_not_separable_and_states_no_bound():
     assert w.verdict_code == "not_separable"
     (reason,) = w.reasons
     assert reason.code == "too_noisy" and reason.value == pytest.approx(1.0 / 2.0) and reason.limit == 1.0
-    # the floor: 5 samples at 15,360 Hz and 1500 rpm (VerdictPolicy.min_samples)
-    assert w.min_resolvable_width_m == pytest.approx(2.5 * 0.2766e-3, rel=0.01)
+    # the floor: 6 samples at 15,360 Hz and 1500 rpm (VerdictPolicy.min_samples)
+    assert w.min_resolvable_width_m == pytest.approx(3.0 * 0.2766e-3, rel=0.01)
 
 
 def test_short_interval_with_a_clear_exit_gives_an_upper_bound():
