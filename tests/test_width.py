@@ -98,3 +98,53 @@ def test_unreliable_timing_withholds_everything():
     assert w.verdict_code == "no_width" and w.reasons == (clip,)
     assert w.to_dict()["reasons"] == [{"code": "clipping", "value": 0.05, "limit": None}]
     assert w.width_m is None and w.width_bound_m is None and not w.resolvable
+
+
+def _short_bound():
+    """A step-template estimate of 1.5 samples: "below resolution" with a bound."""
+    rec, ev = _events_2mm()
+    fs = rec.fs_hz
+    short = dataclasses.replace(ev, template_t_ab_s=1.5 / fs, t_ab_bootstrap_s=np.full(200, 1.5 / fs))
+    w = _estimate(short)
+    assert w.verdict_code == "below_resolution" and w.width_bound_m is not None
+    return w
+
+
+def _envelope(width_m, lower_m):
+    """An envelope-path estimate that found events (extent and interval) but gave no width."""
+    from diagnostics.width import WidthEstimate
+
+    d = get_bearing("6307").outer_race_diameter_m
+
+    def extent(length):
+        return 2 * np.arcsin(length / d)
+
+    return WidthEstimate(t_ab_s=1e-3, t_ab_ci_s=(0.9e-3, 1.1e-3), t_ab_samples=15.4, width_m=None,
+                         width_ci_m=None, raw_width_m=width_m, resolvable=False,
+                         min_resolvable_width_m=np.nan,
+                         cage_speed_rad_s=1.0, n_used=40, n_rejected=0, inliers=np.ones(40, bool),
+                         verdict="No width: ...", verdict_code="not_separable",
+                         extent_rad=float(extent(width_m)),
+                         extent_ci_rad=(float(extent(lower_m)), float(extent(1.2 * width_m))),
+                         method="impact_envelope")
+
+
+def test_envelope_events_wider_than_the_bound_withdraw_it():
+    from diagnostics.width import withdraw_contradicted_bound
+
+    w = _short_bound()
+    bound = w.width_bound_m
+    # the envelope's interval starts above the bound: two events the step template merged
+    out = withdraw_contradicted_bound(w, _envelope(3.0 * bound, 2.0 * bound))
+    assert out.verdict_code == "not_separable" and out.width_bound_m is None and out.width_m is None
+    (r,) = [r for r in out.reasons if r.code == "not_separable"]
+    assert r.value == pytest.approx(2.0 * bound, rel=1e-9) and r.limit == bound
+    assert "below_resolution" not in [r.code for r in out.reasons]
+    assert out.verdict.startswith("No width: entry and exit are not separable")
+    # an envelope interval that reaches below the bound does not contradict it; nor does no envelope
+    assert withdraw_contradicted_bound(w, _envelope(3.0 * bound, 0.9 * bound)) is w
+    assert withdraw_contradicted_bound(w, None) is w
+    # a width is never touched
+    _, ev = _events_2mm()
+    full = _estimate(ev)
+    assert withdraw_contradicted_bound(full, _envelope(10e-3, 9e-3)) is full
