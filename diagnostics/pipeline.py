@@ -25,7 +25,7 @@ from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, DiagnosisStages, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.verdicts import Reason, VerdictPolicy
-from diagnostics.width import estimate_width, estimate_width_from_impacts, withdraw_contradicted_bound
+from diagnostics.width import estimate_width, estimate_width_from_impacts
 from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
@@ -195,8 +195,6 @@ class DiagnosisPipeline:
                 stages["impacts"] = imp
                 if iw.width_m is not None or w is None:
                     w = iw
-                else:
-                    w = withdraw_contradicted_bound(w, iw)
         if w is None:
             verdict = "No width: an outer-race fault, but its entry and exit events could not be found"
             if np.asarray(vr.clipped, bool).any():

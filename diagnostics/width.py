@@ -20,7 +20,7 @@ inversion, residual the two-step model cannot explain).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -29,8 +29,7 @@ from diagnostics.events.impacts import FiniteBallMapping
 from diagnostics.verdicts import Reason, VerdictPolicy, because, judge, verdict
 from spall_core.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
 
-__all__ = ["WidthEstimate", "estimate_width", "estimate_width_from_impacts", "reject_outliers",
-           "withdraw_contradicted_bound"]
+__all__ = ["WidthEstimate", "estimate_width", "estimate_width_from_impacts", "reject_outliers"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -198,33 +197,6 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
         extent_ci_rad=None if extent_ci is None else (float(extent_ci[0]), float(extent_ci[1])),
         method="impact_envelope",
     )
-
-
-def withdraw_contradicted_bound(step: WidthEstimate, envelope: WidthEstimate | None) -> WidthEstimate:
-    """``step`` without its "below resolution" bound when the envelope path contradicts it.
-
-    The step template reads a passage as one merged pulse and bounds the width by its resolution
-    (``L < X``). That bound claims the ball's whole passage fits in X. When the envelope path
-    (:func:`estimate_width_from_impacts`) found an entry group and an exit impact whose interval
-    maps, even at its lower end, to more than X, there are two events the step template did not
-    separate (a transfer path turned the steps into ringing bursts): the bound is withdrawn and the
-    verdict becomes ``not_separable``. Otherwise ``step`` comes back unchanged.
-    """
-    if (step.verdict_code != "below_resolution" or step.width_bound_m is None or envelope is None
-            or envelope.extent_ci_rad is None or not envelope.extent_rad > 0):
-        return step
-    # L = D·sin(Δφ/2): the width at the interval's lower end, with D from the estimate itself
-    lower = envelope.raw_width_m * math.sin(envelope.extent_ci_rad[0] / 2) / math.sin(envelope.extent_rad / 2)
-    if not lower > step.width_bound_m:
-        return step
-    reason = Reason(code="not_separable", value=lower, limit=step.width_bound_m,
-                    detail=f"the passage's envelope shows an entry group and an exit impact "
-                           f"{envelope.t_ab_s * 1e3:.2f} ms apart (at least {lower * 1e3:.2f} mm), "
-                           f"longer than the step template's bound {step.width_bound_m * 1e3:.2f} mm")
-    reasons = (*(r for r in step.reasons if r.code != "below_resolution"), reason)
-    sentence = ("No width: entry and exit are not separable in this record (" + because(reasons)
-                + f"); the smallest width it could resolve is {step.min_resolvable_width_m * 1e3:.2f} mm")
-    return replace(step, verdict_code="not_separable", verdict=sentence, width_bound_m=None, reasons=reasons)
 
 
 def _normal_quantile(p: float) -> float:
