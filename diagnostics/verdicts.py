@@ -100,7 +100,11 @@ class VerdictPolicy:
         varying-compliance kink — offers the fit an "entry" a few samples before it where the raw
         passage is quiet. Measured: 1st percentile 20 on the 446 widths of 0.5–5 mm spalls in
         ``datasets/benchmark.toml``; 0.95–7.2 on 9 of the 10 confident wrong widths of
-        ``datasets/honesty.toml`` (0.02–0.3 mm).
+        ``datasets/honesty.toml`` (0.02–0.3 mm). A record failing it gets no "below resolution"
+        bound either: it shows one event, and where its entry lies is not known.
+    entry_activity_min_samples : float
+        ``no_entry_event`` is judged only from this T_AB up (samples): the entry window (A − 1 to
+        A + 3) must lie before B.
     min_exit_to_entry : float
         ``exit_not_larger``: the exit step must be at least this share of the entry step (physically
         2.5–3 times larger; 0.8 leaves room for noise).
@@ -133,6 +137,7 @@ class VerdictPolicy:
     min_exit_to_entry: float = 0.8
     max_exit_to_entry: float = 6.0
     min_entry_activity: float = 10.0
+    entry_activity_min_samples: float = 3.0
     resonance_guard_periods: float = 1.5
     max_relative_interval: float = 0.3
     min_inlier_share: float = 0.6
@@ -197,7 +202,8 @@ def judge(events, *, t_ab_s, ci_s, policy: VerdictPolicy, unreliable=()) -> list
         sep.append(Reason(code="entry_too_weak", value=jb / ja, limit=p.max_exit_to_entry,
                           detail=f"exit/entry step ratio {jb / ja:.1f}, at most {p.max_exit_to_entry:g}"))
     act = events.entry_activity
-    if not act >= p.min_entry_activity:  # nan (no room for the windows) fails too
+    # the entry window needs room before B (closer, A and B are one pulse and the rule says nothing)
+    if t_samples >= p.entry_activity_min_samples and not act >= p.min_entry_activity:  # nan fails too
         sep.append(Reason(code="no_entry_event", value=act, limit=p.min_entry_activity,
                           detail=f"the raw passage at the fitted entry carries {act:.1f}× the mean square "
                                  f"of the stretch before it; need {p.min_entry_activity:g}×"))
@@ -277,7 +283,8 @@ def verdict(reasons, *, t_samples, evidence_b, width_m, width_ci_m, min_width_m,
                          f"{width_ci_m[1] * 1e3:.3f} mm)", None)
     if any(not r.separation for r in reasons):
         return "no_width", "No width: " + because(reasons), None
-    if t_samples < policy.bound_max_factor * policy.min_samples and evidence_b >= policy.min_evidence[1]:
+    if (t_samples < policy.bound_max_factor * policy.min_samples and evidence_b >= policy.min_evidence[1]
+            and not any(r.code == "no_entry_event" for r in reasons)):
         # a clear exit and an interval of at most a few samples: the spall is narrower than this
         return ("below_resolution", f"below resolution: the spall is narrower than {bound_m * 1e3:.2f} mm "
                                     f"(L < {bound_m * 1e3:.2f} mm; " + because(reasons) + ")", bound_m)

@@ -135,3 +135,23 @@ def test_diagnosis_json_has_the_code_and_the_reasons():
     x = np.random.default_rng(1).standard_normal(8192)
     d = diagnose(x, 15360.0, shaft_speed_hz=25.0, bearing="6307").to_dict()
     assert d["verdict_code"] == "no_fault" and d["reasons"] == []
+
+
+def test_no_entry_event_withholds_the_bound_but_only_with_room_before_b():
+    ev = _ev()
+    fs = ev.fs_hz
+
+    def short(t_samples, activity):
+        return _with(template_t_ab_s=t_samples / fs, t_ab_bootstrap_s=np.full(200, t_samples / fs),
+                     entry_activity=activity)
+
+    # A four samples before B in a quiet stretch: one event, whose entry is not located -> no bound
+    w, codes = _codes(short(4.0, 1.0))
+    assert {"below_resolution", "no_entry_event"} <= set(codes)
+    assert w.verdict_code == "not_separable" and w.width_bound_m is None
+    # the same interval with an active entry window: a bound
+    w, codes = _codes(short(4.0, 50.0))
+    assert "no_entry_event" not in codes and w.verdict_code == "below_resolution"
+    # 1.5 samples: the entry window reaches B, the rule is not applied and the bound stands
+    w, codes = _codes(short(1.5, 1.0))
+    assert "no_entry_event" not in codes and w.verdict_code == "below_resolution" and w.width_bound_m
