@@ -13,7 +13,11 @@ kurtogram band above min_order·f, the slip window, the zero-padded grid):
   and the quantiles of log10 Z_tot;
 * healthy: simulated healthy bearings (varying compliance, width 0) over bearing, speed, load,
   resonance, rate, length, slip and SNR (noise-free included), with and without shaft and gear-mesh
-  harmonics; the quantiles of log10 Z_vc per fault type.
+  harmonics; per fault type and stored exceedance α, the (1 − α) quantile of log10 Z_vc over these
+  records with Z_vc set to 0 on those that fail S or Z_tot at α (the intersection–union test calls
+  a healthy record faulty only when all three parts pass, so this is the threshold that calls a
+  fraction α of them faulty); made non-decreasing in 1 − α (conservative where the conditioning
+  would make it dip).
 
 The real healthy recordings are NOT used here (they are the check: tests/test_detection_realdata.py).
 """
@@ -42,7 +46,7 @@ from spall_core.bearing import get_bearing  # noqa: E402
 
 MASTER_SEED = 20261216
 N_NOISE = 60  # records per noise condition
-N_HEALTHY = 640
+N_HEALTHY = 1280
 #: exceedance probabilities at which the healthy quantiles are stored (1 = the smallest value)
 EXCEEDANCE = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.007, 0.005, 0.003)
 NOISE_CONDITIONS = [  # (kind, fs_hz, n_samples, shaft_hz, bearing)
@@ -156,8 +160,32 @@ def calibrate(workers: int = 2):
         return tuple(round(float(np.quantile(lz, 1.0 - e)), 4) for e in EXCEEDANCE)
 
     q_tot = {k: quantiles([r[2][k] for r in noise]) for k in FAULT_TYPES}
-    q_vc = {k: quantiles([h[0][k] for h in healthy]) for k in FAULT_TYPES}
+    q_vc = {k: conditional_quantiles(healthy, k, m_eff[k], q_tot[k]) for k in FAULT_TYPES}
     return m_eff, q_tot, q_vc, noise, healthy
+
+
+def _score_threshold(m: float, alpha: float) -> float:
+    """S whose search-corrected noise p-value 1 − (1 − 10^−S)^M is alpha (as detection.score_threshold)."""
+    return 0.0 if alpha >= 1.0 else float(-math.log10(-math.expm1(math.log1p(-alpha) / m)))
+
+
+def conditional_quantiles(healthy, kind: str, m: float, q_tot_kind) -> tuple:
+    """log10 quantiles of Z_vc on healthy records, 0 where S or Z_tot fails at the same exceedance.
+
+    ``healthy`` rows are ``(Z_vc, Z_tot, S, condition)`` dicts by fault type; ``q_tot_kind`` the
+    stored log10 Z_tot noise quantiles at :data:`EXCEEDANCE`. Returns one value per exceedance,
+    non-decreasing as the exceedance falls.
+    """
+    zvc = np.array([h[0][kind] for h in healthy], float)
+    ztot = np.array([h[1][kind] for h in healthy], float)
+    score = np.array([h[2][kind] for h in healthy], float)
+    out, run = [], -np.inf
+    for e, lq in zip(EXCEEDANCE, q_tot_kind, strict=True):
+        passes = (score > _score_threshold(m, e)) & (ztot > 10.0**lq)
+        lz = np.log10(np.maximum(np.where(passes, zvc, 0.0), 1e-12))
+        run = max(run, float(np.quantile(lz, 1.0 - e)))
+        out.append(round(run, 4))
+    return tuple(out)
 
 
 def _commit():
@@ -208,7 +236,8 @@ def write_table(m_eff, q_tot, q_vc, path: Path, elapsed: float):
         *[f"    {k!r}: {v!r}," for k, v in q_tot.items()],
         "}",
         "",
-        "#: log10 of Z_vc_max on simulated healthy bearings at those exceedances, per fault type",
+        "#: log10 of Z_vc on simulated healthy bearings at those exceedances, per fault type; Z_vc counts",
+        "#: as 0 on a record failing S or Z_tot at the same exceedance (the three parts call it together)",
         f"HEALTHY_LOG10_ZVC_N = {N_HEALTHY}",
         "HEALTHY_LOG10_ZVC = {",
         *[f"    {k!r}: {v!r}," for k, v in q_vc.items()],
@@ -232,7 +261,7 @@ def main(argv=None) -> int:
     print("noise M_eff:", {k: round(v, 1) for k, v in m_eff.items()})
     for k in FAULT_TYPES:
         print(f"{k}: noise log10 Z_tot", q_tot[k], "\n    healthy log10 Z_vc", q_vc[k])
-    for zvc, ztot, sc, cond in sorted(healthy, key=lambda h: -h[0]["outer_race"])[:6]:
+    for zvc, ztot, sc, cond in sorted(healthy, key=lambda h: -h[0]["outer_race"])[:10]:
         print(f"  top healthy OR Z_vc={zvc['outer_race']:.3g} Z_tot={ztot['outer_race']:.3g} "
               f"S={sc['outer_race']:.0f} {cond}")
     if not args.check:

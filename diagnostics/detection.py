@@ -25,12 +25,22 @@ strongest band all exceed their null quantile at the false-alarm probability ``�
   ``P·m``). ``Z_tot = (1/H) Σ_h A_h / σ²``, ``σ²`` the record's mean power. Null: Gaussian noise
   (white, coloured) with shaft harmonics and an amplitude-modulated gear mesh.
 * ``Z_vc`` — modulated power against the VC vibration: ``(1/H) Σ_h A_h / P_vc``, ``P_vc`` the
-  power of the first lines ``k·BPFO``, ``k ≤ 3``, of the raw spectrum (floor removed): the smooth
-  VC vibration keeps its power there, where impacts spread theirs over many harmonics. A healthy bearing's
-  modulation is driven by its own VC, so ``Z_vc`` is bounded on healthy bearings whatever the
-  noise; a spall adds impacts without a matching VC line. Null: simulated healthy bearings (width
-  0) over bearing, speed, load, resonance, rate, length, slip and SNR (noise-free included), with
-  and without shaft and gear-mesh lines.
+  *velocity-weighted* power of the first lines ``k·BPFO``, ``k ≤ 6``, of the raw spectrum
+  (``Σ_k P_k/k²``, noise removed without bias: :func:`_vc_power`). Why velocity: in the 5-DOF
+  model a healthy bearing's bursts are the contact onsets of the rollers entering the load zone,
+  ``F = K·δ^1.5`` with ``δ`` growing at the roller's approach velocity ``v``, whose spectrum
+  ``K·Γ(2.5)·v^1.5·ω^−2.5`` is set by that velocity; the ring's VC velocity is its measurable part.
+  A healthy bearing's modulation is driven by its own VC, so ``Z_vc`` is bounded on healthy
+  bearings whatever the noise; a spall adds impacts without a matching VC line. A long spall
+  adds its own displacement train to those lines (acceleration power growing as ``k⁴`` up to
+  ``k ≈ 1/(BPFO·T)``); the ``1/k²`` weight counts it less than the plain acceleration power of
+  ``k ≤ 3`` did (the first design, under which the real HIT-SM 8° spalls scored below the
+  healthy quantile; the weight and the line count were chosen by measurement, see the README).
+  Null: simulated healthy bearings (width 0) over bearing, speed, load, resonance, rate, length,
+  slip and SNR (noise-free included), with and without shaft and gear-mesh lines; the stored
+  quantile at exceedance ``α`` is that of ``Z_vc`` over the healthy records that also pass ``S``
+  and ``Z_tot`` at ``α`` (the others count as 0), so the three parts together call at most a
+  fraction ``α`` of them faulty.
 
 The p-value of a comb is the largest of the three (an intersection–union test: the false-alarm
 probability is at most ``α`` under each null). The reported ``fault_statistic`` is the smallest of
@@ -76,26 +86,23 @@ class DetectionSettings:
     min_order : float in [5, 200]
         ``f_vc = min_order · BPFO``: bands below it are not searched (the calibration used 15).
     vc_harmonics : int in [1, 20]
-        The VC vibration's power ``P_vc`` is that of the lines ``k·BPFO``, ``k ≤ vc_harmonics``: a
-        smooth vibration keeps its power in the first few harmonics, where impacts spread theirs
-        over many (the calibration used 3).
+        The VC vibration's power ``P_vc`` is the velocity-weighted power (``Σ P_k/k²``) of the lines
+        ``k·BPFO``, ``k ≤ vc_harmonics`` (the calibration used 6).
     vc_test : bool
-        Apply the ``Z_vc`` part (against simulated healthy bearings). Off, the decision is ``S`` and
-        ``Z_tot`` only: it then detects the HIT-SM and MFPT outer-race recordings, but calls the
-        simulator's healthy bearings faulty (their varying compliance drives the resonances with
-        BPFO-periodic bursts as strong as those faults'); see the README's detection section.
-        Default off: on the shared real recordings the ``Z_vc`` part missed HIT-SM OR8_600 and
-        OR8_900 (Z_vc 42 and 40 against 58: a large spall also raises the low BPFO lines ``Z_vc``
-        divides by) and added no protection on the real healthy files (CWRU 97, HIT-SM Normal ×3:
-        none detected either way); the healthy records it guards against are the simulator's.
+        Apply the ``Z_vc`` part (against simulated healthy bearings; default on). Off, the decision
+        is ``S`` and ``Z_tot`` only: it then calls most of the simulator's healthy bearings faulty
+        (their varying compliance drives the resonances with BPFO-periodic bursts that pass
+        ``S`` and ``Z_tot``; 74 of the honesty set's 90); on the shared real healthy recordings
+        (CWRU 97, HIT-SM Normal ×3) ``S`` and ``Z_tot`` already say "none". See the README's
+        detection section for the measured rates.
     """
 
     false_alarm: float = 0.01
     n_harmonics: int = 3
     slip_tolerance: float = 0.02
     min_order: float = 15.0
-    vc_harmonics: int = 3
-    vc_test: bool = False
+    vc_harmonics: int = 6
+    vc_test: bool = True
 
     def __post_init__(self):
         if not (isinstance(self.false_alarm, int | float) and 0.003 <= self.false_alarm <= 0.5):
@@ -140,7 +147,7 @@ class CombEvidence:
     effect_total : float
         ``Z_tot``: the largest modulated share of the record's power over the bands.
     effect_vc : float
-        ``Z_vc``: the same modulated power over the VC line power.
+        ``Z_vc``: the same modulated power over the velocity-weighted VC line power.
     band_hz : (float, float) or None
         Band of the largest modulated power.
     n_bands : int
@@ -176,21 +183,28 @@ def _periodogram(xc):
 
 
 def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
-    """Power of the varying-compliance lines ``k·f_vc_hz < f_max`` in the periodogram ``p``.
+    """Velocity-weighted power of the varying-compliance lines ``k·f_vc_hz < f_max`` of ``p``.
 
-    Each line is summed over its slip window (± slip·k·f + 2 bins) less the broadband floor under
-    it (the median of the bins below ``f_max``: lines are sparse, so the median is the floor).
+    ``P_vc = Σ_k (P_k − n_k·floor) / k²``: the power ``P_k`` of line ``k`` summed over its slip
+    window (± slip·k·f + 2 bins, ``n_k`` bins) less the noise it holds, weighted by ``1/k²`` — the VC
+    *velocity* power expressed as an acceleration at ``f_vc_hz``. ``floor`` is the mean noise power
+    per bin, ``median/ln 2`` of the bins below ``f_max`` (lines are sparse; a Gaussian-noise
+    periodogram bin is exponential, whose median is ``ln 2`` times its mean): the estimate is
+    unbiased in noise, lines are not clipped one by one (that biased it upwards at low SNR). It is
+    bounded below by a tenth of its noise standard error ``floor·√(Σ n_k/k⁴)``, so a record without
+    lines does not divide by zero.
     """
     k_max = max(2, min(int(f_max / df), p.size - 1))
-    floor = float(np.median(p[1:k_max]))
+    floor = float(np.median(p[1:k_max])) / math.log(2.0)
     c = np.concatenate([[0.0], np.cumsum(p)])
-    total = 0.0
+    total, var = 0.0, 0.0
     for k in range(1, int(f_max / f_vc_hz) + 1):
         fk = k * f_vc_hz
         half = slip_tolerance * fk + 2 * df
         a, b = max(math.floor((fk - half) / df), 1), min(math.ceil((fk + half) / df), p.size - 1)
-        total += max(c[b + 1] - c[a] - (b - a + 1) * floor, 0.0)
-    return total
+        total += (c[b + 1] - c[a] - (b - a + 1) * floor) / k**2
+        var += (b - a + 1) * floor**2 / k**4
+    return max(total, 0.1 * math.sqrt(var))
 
 
 def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettings | None = None,
@@ -401,7 +415,8 @@ class Detection:
         parts = {"noise significance S": (c.score, t["score"]),
                  "modulated share of the record's power": (c.effect_total, t["effect_total"])}
         if self.settings.vc_test:
-            parts["modulated power over the varying-compliance lines"] = (c.effect_vc, t["effect_vc"])
+            parts["modulated power over the varying-compliance velocity lines"] = (c.effect_vc,
+                                                                                 t["effect_vc"])
         name, (v, thr) = min(parts.items(), key=lambda it: it[1][0] / it[1][1])
         return f"{name} {v:.3g} against {thr:.3g}"
 

@@ -9,12 +9,12 @@ Regenerate (seeded, reproducible): ``PYTHONPATH=. python bench/calibrate_detecti
 PROVENANCE = {
     "script": "bench/calibrate_detection.py",
     "master_seed": 20261216,
-    "generated": "2026-12-16",
-    "commit": "909be49",
-    "seconds": 58,
-    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 3, 'vc_test': True},
+    "generated": "2026-12-17",
+    "commit": "c4ee10b",
+    "seconds": 51,
+    "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 6, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
-    "healthy": "640 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
+    "healthy": "1280 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
 }
 
 #: effective number of independent tests M of the band x frequency search, per fault type
@@ -32,11 +32,12 @@ NOISE_LOG10_ZTOT = {
     'cage': (-12.0, -12.0, -12.0, -12.0, -2.1909, -1.9303, -1.7842, -1.7392, -1.6096, -1.6055, -1.5877, -1.5686),
 }
 
-#: log10 of Z_vc_max on simulated healthy bearings at those exceedances, per fault type
-HEALTHY_LOG10_ZVC_N = 640
+#: log10 of Z_vc on simulated healthy bearings at those exceedances, per fault type; Z_vc counts
+#: as 0 on a record failing S or Z_tot at the same exceedance (the three parts call it together)
+HEALTHY_LOG10_ZVC_N = 1280
 HEALTHY_LOG10_ZVC = {
-    'outer_race': (-12.0, 0.1301, 0.4895, 0.7781, 1.064, 1.326, 1.4326, 1.6726, 1.7638, 1.768, 1.7905, 1.9528),
-    'inner_race': (-12.0, -0.3019, 0.0387, 0.2787, 0.5338, 0.7863, 0.9472, 1.1567, 1.3456, 1.4398, 1.5457, 1.6219),
-    'ball': (-12.0, -0.5876, -0.2111, 0.0548, 0.4367, 0.6607, 0.8688, 0.9648, 1.2416, 1.35, 1.3635, 1.4014),
-    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -2.6912, -1.0988, -0.7376, -0.5749, -0.5376),
+    'outer_race': (-12.0, 0.5725, 0.9343, 1.2118, 1.6098, 1.8116, 1.899, 1.9721, 2.1243, 2.157, 2.173, 2.1943),
+    'inner_race': (-12.0, -0.0248, 0.3786, 0.6538, 0.9539, 1.2141, 1.3392, 1.4113, 1.5201, 1.5898, 1.6516, 1.7379),
+    'ball': (-12.0, -12.0, -0.2992, 0.1055, 0.5781, 0.9532, 1.1495, 1.234, 1.3224, 1.3778, 1.491, 1.5997),
+    'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0),
 }

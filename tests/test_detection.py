@@ -7,6 +7,8 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from diagnostics import detection_null
 from diagnostics.detection import (
@@ -55,8 +57,8 @@ def test_settings_are_checked_with_the_value_in_the_message(kw, word):
 def test_null_table_has_provenance_and_monotone_quantiles():
     prov = detection_null.PROVENANCE
     assert prov["script"] == "bench/calibrate_detection.py" and isinstance(prov["master_seed"], int)
-    # calibrated with the Z_vc part on (it does not change the S and Z_tot quantiles); the default is off
-    assert prov["settings"] == DetectionSettings(vc_test=True).to_dict()
+    # calibrated with the default settings (the Z_vc part on)
+    assert prov["settings"] == DetectionSettings().to_dict()
     exc = np.asarray(detection_null.EXCEEDANCE)
     assert exc[0] == 1.0 and np.all(np.diff(exc) < 0)
     for table in (detection_null.NOISE_LOG10_ZTOT, detection_null.HEALTHY_LOG10_ZVC):
@@ -113,8 +115,8 @@ def test_white_noise_is_not_a_fault():
 
 @pytest.mark.parametrize("key", [(0.0,), (0.0, 10.0), (0.0, None, 3500.0), (0.0, 0.0, None, 1200.0)])
 def test_healthy_bearing_is_none_with_the_candidate_named(key):
-    # the varying-compliance vibration at BPFO is not a fault, noise-free included: with the Z_vc part
-    d = _diag(*key, detection=DetectionSettings(vc_test=True))
+    # the varying-compliance vibration at BPFO is not a fault, noise-free included (default settings)
+    d = _diag(*key)
     assert d.fault_type == "none" and d.width_mm is None
     out = d.to_dict()
     assert out["fault_threshold"] == 1.0 and out["fault_statistic"] < 1.0
@@ -130,12 +132,82 @@ def test_spalls_are_detected_as_outer_race(key):
     assert d.stages.detection.is_detected("outer_race")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "default vc_test=False: the simulator's healthy bearing drives its resonances with BPFO-periodic "
-    "bursts that pass S and Z_tot; the Z_vc part that rejects them also misses the real HIT-SM 8° "
-    "spalls (OR8_600, OR8_900), so it is off by default (issue 10: measured trade-off in the README)"))
-def test_healthy_simulated_bearing_is_none_by_default():
-    assert _diag(0.0, 10.0).fault_type == "none"
+def test_without_the_vc_part_the_simulated_healthy_bearing_is_called_faulty():
+    # what the Z_vc part is for: S and Z_tot alone call the simulator's healthy bearing outer race
+    # (its rollers drive the resonances with BPFO-periodic bursts, a fully modulated band)
+    assert _diag(0.0, 10.0, detection=DetectionSettings(vc_test=False)).fault_type == "outer_race"
+
+
+def _lines(amps, f, n, fs, sigma, seed):
+    t = np.arange(n) / fs
+    x = sum(a * np.cos(2 * np.pi * (k + 1) * f * t + 0.3 * k) for k, a in enumerate(amps))
+    return x + sigma * np.random.default_rng(seed).standard_normal(n)
+
+
+def test_vc_power_is_the_velocity_weighted_line_power():
+    from diagnostics.detection import _periodogram, _vc_power
+
+    n = 16384
+    f = 40 * FS / n  # on the bin grid
+    x = _lines([1.0, 0.5, 2.0], f, n, FS, 0.05, 1)
+    p = _periodogram(x - x.mean())
+    # Σ (a_k²/2)/k² = 0.5 + 0.125/4 + 2/9
+    assert _vc_power(p, FS / n, f, 3.5 * f, 0.02) == pytest.approx(0.5 + 0.125 / 4 + 2.0 / 9.0, rel=0.01)
+    # only the lines below f_max count
+    assert _vc_power(p, FS / n, f, 1.5 * f, 0.02) == pytest.approx(0.5, rel=0.01)
+
+
+def test_vc_power_is_unbiased_in_noise_and_bounded_below():
+    from diagnostics.detection import _periodogram, _vc_power
+
+    n, f = 8192, 37.3
+    amps = [0.08, 0.05, 0.06]  # Σ (a_k²/2)/k² = 0.0032 + 0.0003125 + 0.0002 = 0.0037125
+    vals, noise_only = [], []
+    for seed in range(100):
+        x = _lines(amps, f, n, FS, 1.0, seed)  # unit white noise: ~2.4e-4 per bin, ~6 bins per line
+        vals.append(_vc_power(_periodogram(x - x.mean()), FS / n, f, 6.5 * f, 0.02))
+        z = np.random.default_rng(1000 + seed).standard_normal(n)
+        noise_only.append(_vc_power(_periodogram(z), FS / n, f, 6.5 * f, 0.02))
+    # unbiased: the mean is the line power within 3 standard errors (~1.3 % each); the per-line
+    # clipping and the median floor it replaced added ~0.44 floor per bin, ~+20 % here
+    assert np.mean(vals) == pytest.approx(0.0037125, rel=0.04)
+    assert np.all(np.asarray(noise_only) > 0)  # the lower bound: never a division by zero
+    assert np.median(noise_only) < 1e-4  # noise alone: at the noise-error scale (~6e-4)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(0.0, 2.0), min_size=6, max_size=6), st.floats(1e-3, 1e3))
+def test_vc_power_property_weights_and_gain(amps, gain):
+    from diagnostics.detection import _periodogram, _vc_power
+
+    n = 8192
+    f = 25 * FS / n
+    x = gain * _lines(amps, f, n, FS, 0.02, 7)
+    got = _vc_power(_periodogram(x - x.mean()), FS / n, f, 6.5 * f, 0.02)
+    want = gain**2 * sum(a * a / 2 / (k + 1) ** 2 for k, a in enumerate(amps))
+    assert got == pytest.approx(want, rel=0.02, abs=gain**2 * 2e-4)
+
+
+def test_healthy_quantiles_count_only_records_passing_the_other_parts():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import calibrate_detection as cal
+
+    # 100 records: Z_vc = 1..100; those with odd Z_vc fail Z_tot everywhere, all pass S
+    rows = [({"outer_race": float(v)}, {"outer_race": 1.0 if v % 2 == 0 else 1e-9}, {"outer_race": 1e6}, {})
+            for v in range(1, 101)]
+    q_tot = (-3.0,) * len(cal.EXCEEDANCE)  # Z_tot threshold 1e-3: the odd records fail it
+    q = cal.conditional_quantiles(rows, "outer_race", 10.0, q_tot)
+    assert len(q) == len(cal.EXCEEDANCE) and list(q) == sorted(q)
+    # the median of {0 ×50, 2, 4, …, 100}: half-way between the 1e-12 floor and 2 in log10
+    i50 = cal.EXCEEDANCE.index(0.5)
+    kept = np.log10(np.maximum([v if v % 2 == 0 else 0 for v in range(1, 101)], 1e-12))
+    assert q[i50] == pytest.approx(np.quantile(kept, 0.5), abs=1e-4)
+    # the 99 % quantile: between 98 and 100
+    i1 = cal.EXCEEDANCE.index(0.01)
+    assert 98.0 <= 10 ** q[i1] <= 100.0
 
 
 def test_detection_can_be_switched_off():
