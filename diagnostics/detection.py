@@ -188,20 +188,29 @@ def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
     ``P_vc = Σ_k (P_k − n_k·floor) / k²``: the power ``P_k`` of line ``k`` summed over its slip
     window (± slip·k·f + 2 bins, ``n_k`` bins) less the noise it holds, weighted by ``1/k²`` — the VC
     *velocity* power expressed as an acceleration at ``f_vc_hz``. ``floor`` is the mean noise power
-    per bin, ``median/ln 2`` of the bins below ``f_max`` (lines are sparse; a Gaussian-noise
+    per bin, ``median/ln 2`` of the bins below ``f_max`` outside the line windows (a Gaussian-noise
     periodogram bin is exponential, whose median is ``ln 2`` times its mean): the estimate is
     unbiased in noise, lines are not clipped one by one (that biased it upwards at low SNR). It is
     bounded below by a tenth of its noise standard error ``floor·√(Σ n_k/k⁴)``, so a record without
     lines does not divide by zero.
     """
     k_max = max(2, min(int(f_max / df), p.size - 1))
-    floor = float(np.median(p[1:k_max])) / math.log(2.0)
-    c = np.concatenate([[0.0], np.cumsum(p)])
-    total, var = 0.0, 0.0
+    windows = []
     for k in range(1, int(f_max / f_vc_hz) + 1):
         fk = k * f_vc_hz
         half = slip_tolerance * fk + 2 * df
         a, b = max(math.floor((fk - half) / df), 1), min(math.ceil((fk + half) / df), p.size - 1)
+        windows.append((k, a, b))
+    # the floor from the bins between the line windows (lines in the median would raise it)
+    between = np.ones(k_max, bool)
+    between[0] = False
+    for _k, a, b in windows:
+        between[a : b + 1] = False
+    ref = p[:k_max][between] if between.sum() >= 8 else p[1:k_max]
+    floor = float(np.median(ref)) / math.log(2.0)
+    c = np.concatenate([[0.0], np.cumsum(p)])
+    total, var = 0.0, 0.0
+    for k, a, b in windows:
         total += (c[b + 1] - c[a] - (b - a + 1) * floor) / k**2
         var += (b - a + 1) * floor**2 / k**4
     return max(total, 0.1 * math.sqrt(var))

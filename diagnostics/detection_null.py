@@ -10,8 +10,8 @@ PROVENANCE = {
     "script": "bench/calibrate_detection.py",
     "master_seed": 20261216,
     "generated": "2026-12-17",
-    "commit": "c4ee10b",
-    "seconds": 51,
+    "commit": "5d13e5f",
+    "seconds": 43,
     "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 6, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
     "healthy": "1280 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
@@ -36,8 +36,8 @@ NOISE_LOG10_ZTOT = {
 #: as 0 on a record failing S or Z_tot at the same exceedance (the three parts call it together)
 HEALTHY_LOG10_ZVC_N = 1280
 HEALTHY_LOG10_ZVC = {
-    'outer_race': (-12.0, 0.5725, 0.9343, 1.2118, 1.6098, 1.8116, 1.899, 1.9721, 2.1243, 2.157, 2.173, 2.1943),
-    'inner_race': (-12.0, -0.0248, 0.3786, 0.6538, 0.9539, 1.2141, 1.3392, 1.4113, 1.5201, 1.5898, 1.6516, 1.7379),
-    'ball': (-12.0, -12.0, -0.2992, 0.1055, 0.5781, 0.9532, 1.1495, 1.234, 1.3224, 1.3778, 1.491, 1.5997),
+    'outer_race': (-12.0, 0.5721, 0.9333, 1.2031, 1.6094, 1.7996, 1.887, 1.9672, 2.1088, 2.1324, 2.1717, 2.1938),
+    'inner_race': (-12.0, -0.0264, 0.3751, 0.6463, 0.9517, 1.2141, 1.3278, 1.4092, 1.4994, 1.5887, 1.6471, 1.7362),
+    'ball': (-12.0, -12.0, -0.2993, 0.1044, 0.5648, 0.9277, 1.149, 1.2328, 1.3163, 1.3778, 1.4844, 1.5994),
     'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0),
 }
