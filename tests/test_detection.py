@@ -235,3 +235,25 @@ def test_calibration_jobs_are_reproducible():
     n1 = cal._noise_job(("ar2", FS, 4096, 25.0, "6307", seed))
     assert n1 == cal._noise_job(("ar2", FS, 4096, 25.0, "6307", seed))
     assert all(math.isfinite(v) for v in n1[1].values())
+
+
+def test_fresh_simulated_healthy_bearings_are_not_called_outer_race():
+    # held out: conditions drawn like the calibration's, from another seed (the calibration's master
+    # seed is 20261216); at 1 % per record, 24 records give at most one call (P(>= 2) = 2.4 %).
+    # Measured with this seed: 1 call; S and Z_tot alone call 16 of the 24
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import calibrate_detection as cal
+
+    k = "outer_race"
+    s_thr, z_thr = score_threshold(k, 0.01), quantile_threshold("NOISE_LOG10_ZTOT", k, 0.01)
+    vc_thr = quantile_threshold("HEALTHY_LOG10_ZVC", k, 0.01)
+    ss = np.random.SeedSequence(31337)
+    cond_rng = np.random.default_rng(ss.spawn(1)[0])
+    called = 0
+    for child in ss.spawn(25)[1:]:
+        zvc, ztot, score, _ = cal._healthy_job((cal._healthy_condition(cond_rng), child))
+        called += bool(score[k] > s_thr and ztot[k] > z_thr and zvc[k] > vc_thr)
+    assert called <= 1

@@ -137,6 +137,7 @@ def test_no_step_fit_and_no_envelope_events_is_an_answer_not_a_crash(monkeypatch
     # envelope path sees no events: the diagnosis still answers (it crashed once building passages
     # from no located events)
     import diagnostics.pipeline as pipeline
+    from diagnostics.detection import DetectionSettings
     from spall_core.errors import SignalError
 
     def no_steps(*args, **kwargs):
@@ -144,7 +145,10 @@ def test_no_step_fit_and_no_envelope_events_is_an_answer_not_a_crash(monkeypatch
 
     monkeypatch.setattr(pipeline, "locate_events", no_steps)
     rec = _sim(0.0, 20.0, 0.01)
-    d = DiagnosisPipeline().run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0, bearing="6307", warn=False)
+    # the detection's VC part would (rightly) call this healthy record "none" before the event
+    # stage: without it the record is called outer race and reaches the paths under test
+    config = pipeline.DiagnosisConfig(detection=DetectionSettings(vc_test=False))
+    d = DiagnosisPipeline(config).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0, bearing="6307", warn=False)
     imp = d.stages.impacts
     assert d.width_mm is None and imp is not None and d.event_method == "impact_envelope"
     # passages only where the path located events (none at all when it found no events)
