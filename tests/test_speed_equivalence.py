@@ -105,3 +105,44 @@ def test_an_empty_cache_dir_turns_the_disk_cache_off(tmp_path, monkeypatch):
     p, _ = _fresh_tables(s)
     assert np.array_equal(p.tau, _direct_pulse(s)[0])
     assert not any(tmp_path.rglob("*.npz"))
+
+
+def _foot_full_scan(level, crossing, core):
+    # diagnostics.events.impacts._foot as it was: the exact error of every hinge, one by one
+    top = core + int(np.argmax(level[core: core + max(1, core - crossing) + 1]))
+    lo = max(0, crossing - 2 * (top - crossing) - 4)
+    seg = level[lo: top + 1]
+    if seg.size < 6:
+        return crossing
+    t = np.arange(seg.size, dtype=float)
+    best, best_k = np.inf, crossing - lo
+    for k in range(1, min(seg.size - 2, top - lo)):
+        flat = seg[:k].mean()
+        tt = t[k:] - t[k]
+        slope = np.dot(tt, seg[k:] - flat) / max(np.dot(tt, tt), 1e-12)
+        sse = float(np.sum((seg[:k] - flat) ** 2) + np.sum((seg[k:] - flat - slope * tt) ** 2))
+        if sse < best:
+            best, best_k = sse, k
+    return lo + best_k
+
+
+def test_entry_foot_is_the_full_scans_choice_including_ties():
+    from diagnostics.events.impacts import _foot
+
+    rng = np.random.default_rng(7)
+    for trial in range(240):
+        n = int(rng.integers(20, 600))
+        x = np.arange(n)
+        h = int(rng.integers(2, n - 5))
+        rise = -30.0 + (x - h) * rng.uniform(0.01, 2.0)
+        if trial % 3 == 0:  # a noisy flat-then-rising dB level
+            lev = np.where(x < h, -30.0, rise) + rng.normal(0.0, rng.uniform(0.01, 3.0), n)
+        elif trial % 3 == 1:  # whole dB steps: many hinges with exactly equal errors
+            lev = np.round(np.where(x < h, -40.0, -40.0 + (x - h) * 0.5))
+        else:  # noise only
+            lev = rng.normal(-20.0, 5.0, n)
+        lev = np.minimum(lev, 0.0)
+        lev[-1] = 0.0
+        core = int(rng.integers(n // 2, n - 1))
+        crossing = int(rng.integers(0, core + 1))
+        assert _foot(lev, crossing, core) == _foot_full_scan(lev, crossing, core), trial

@@ -296,7 +296,7 @@ def _foot(level, crossing, core):
         return crossing
     t = np.arange(seg.size, dtype=float)
     best, best_k = np.inf, crossing - lo
-    for k in range(1, min(seg.size - 2, top - lo)):
+    for k in _foot_candidates(seg, min(seg.size - 2, top - lo)):
         flat = seg[:k].mean()
         tt = t[k:] - t[k]
         slope = np.dot(tt, seg[k:] - flat) / max(np.dot(tt, tt), 1e-12)
@@ -304,6 +304,41 @@ def _foot(level, crossing, core):
         if sse < best:
             best, best_k = sse, k
     return lo + best_k
+
+
+#: Hinges whose closed-form error is within this share of the segment's energy (times its length) of
+#: the smallest are re-evaluated exactly; the closed form's rounding is ~1e-13 of it, so the exact
+#: minimum is always among them and the chosen hinge is the one the full scan would choose.
+_FOOT_MARGIN = 1e-7
+
+
+def _foot_candidates(seg, k_end):
+    """The hinges ``1 .. k_end-1`` that can hold the minimum of :func:`_foot`'s error, in order.
+
+    The error of every hinge in closed form from cumulative sums (one pass instead of one per
+    hinge), kept within a safe margin of its minimum; :func:`_foot` evaluates the survivors exactly.
+    """
+    ks = np.arange(1, max(k_end, 1))
+    if ks.size <= 8:
+        return ks
+    n = seg.size
+    i = np.arange(n, dtype=float)
+    c1 = np.r_[0.0, np.cumsum(seg)]
+    c2 = np.r_[0.0, np.cumsum(seg * seg)]
+    ci = np.r_[0.0, np.cumsum(i * seg)]
+    k = ks.astype(float)
+    m = n - k
+    flat = c1[ks] / k
+    head = c2[ks] - c1[ks] * flat
+    s1, s2, si = c1[n] - c1[ks], c2[n] - c2[ks], ci[n] - ci[ks]
+    stt = (m - 1) * m * (2 * m - 1) / 6
+    str_ = (si - k * s1) - flat * m * (m - 1) / 2
+    srr = s2 - 2 * flat * s1 + m * flat * flat
+    sse = head + srr - str_ * str_ / np.maximum(stt, 1e-12)
+    if not np.isfinite(sse).all():
+        return ks
+    margin = _FOOT_MARGIN * n * (float(c2[n]) + 1.0)
+    return ks[sse <= sse.min() + margin]
 
 
 def _rise_rate(level, peak):
