@@ -15,6 +15,7 @@ Fisher's method (``−2 Σ ln p ~ χ²(2H)``). The score is ``−log10`` of the 
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass, field
@@ -128,6 +129,80 @@ def _fisher_log10_sf(log_p):
     return np.where(n > 0, np.maximum(-log_sf / math.log(10.0), 0.0), 0.0)
 
 
+#: Elements of one gathered block of background bins in :func:`_background_median`: bounds the
+#: temporary memory on long records (a background window grows with the record length).
+_MEDIAN_BLOCK = 1 << 21
+
+
+def _background_median(ses, bg_idx):
+    """Median of ``ses[..., r]`` for every index row ``r`` of ``bg_idx`` → (..., len(bg_idx)).
+
+    One line at a time, in blocks of rows, by partial sorting (``np.partition``): the two middle
+    order statistics are exactly those a full sort gives, without the padded (rows × lines × bins)
+    matrix a single sort needs — several GiB at 10⁷ samples.
+    """
+    lead = ses.shape[:-1]
+    flat = ses.reshape(-1, ses.shape[-1])
+    med = np.empty((flat.shape[0], len(bg_idx)))
+    for i, r in enumerate(bg_idx):
+        k = r.size
+        mid = ((k - 1) // 2, k // 2)
+        step = max(1, _MEDIAN_BLOCK // max(k, 1))
+        for a in range(0, flat.shape[0], step):
+            part = np.partition(flat[a:a + step, r], mid, axis=-1)
+            med[a:a + step, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+    return med.reshape(*lead, len(bg_idx))
+
+
+#: SES rows up to this many bins have their comb index matrices cached (:func:`_comb_lines`).
+_CACHED_BINS = 1 << 17
+
+
+@functools.lru_cache(maxsize=256)
+def _comb_lines(f0s, n_h, slip_tolerance, df_hz, native_df, n_bins, exclude_hz):
+    """Index matrices of every line of :func:`harmonic_evidence`'s combs (cached, read-only).
+
+    They depend only on the grid and the combs, which repeat over the bands of a kurtogram row,
+    over the two identification passes and over the records of one machine.
+    """
+    gap = max(round(native_df / df_hz), 1)
+    # per line (T·H of them): search [lo, hi], background [blo, bhi] minus [lo-gap, hi+gap]
+    win_idx, bg_idx, line_ok, w_eff, top_hz = [], [], [], [], []
+    for f0 in f0s:
+        for j in range(n_h):
+            fh = (j + 1) * f0
+            half = slip_tolerance * fh + native_df
+            bg_half = max(0.5 * f0, 12.0 * native_df) + half
+            lo, hi = max(math.floor((fh - half) / df_hz), 1), math.ceil((fh + half) / df_hz)
+            blo, bhi = math.floor((fh - bg_half) / df_hz), math.ceil((fh + bg_half) / df_hz)
+            ok = not any(abs(e - fh) <= half for e in exclude_hz) and blo >= 1 and bhi + 1 < n_bins
+            ok = ok and hi > lo
+            if not ok:
+                lo, hi, blo, bhi = 1, 2, 1, 3
+            win_idx.append(np.arange(lo - 1, hi + 2))
+            bg_idx.append(np.r_[blo : max(lo - gap, blo + 1), hi + 1 + gap : bhi + 1])
+            line_ok.append(ok)
+            w_eff.append(max(1.0, (hi - lo + 1) * df_hz / native_df))
+            top_hz.append(bhi * df_hz)
+
+    def padded(rows):
+        width = max(r.size for r in rows)
+        idx = np.zeros((len(rows), width), dtype=int)
+        mask = np.zeros((len(rows), width), dtype=bool)
+        for i, r in enumerate(rows):
+            idx[i, : r.size], mask[i, : r.size] = r, True
+        return idx, mask
+
+    widx, wmask = padded(win_idx)
+    return (_ro(widx), _ro(wmask), tuple(_ro(r) for r in bg_idx), _ro(np.asarray(line_ok)),
+            _ro(np.asarray(w_eff)), _ro(np.asarray(top_hz)))
+
+
+def _ro(a):
+    a.setflags(write=False)
+    return a
+
+
 def harmonic_evidence(
     ses, df_hz, f0_hz, *, n_harmonics, slip_tolerance, native_df_hz=None, max_hz=None, exclude_hz=()
 ):
@@ -179,37 +254,12 @@ def harmonic_evidence(
     if max_hz is None:
         max_hz = (n_bins - 1) * df_hz
     max_hz = np.broadcast_to(np.asarray(max_hz, dtype=float), lead)
-    gap = max(round(native_df / df_hz), 1)
     n_t, n_h = f0s.size, int(n_harmonics)
-    # per line (T·H of them): search [lo, hi], background [blo, bhi] minus [lo-gap, hi+gap]
-    win_idx, bg_idx, line_ok, w_eff, top_hz = [], [], [], [], []
-    for f0 in f0s:
-        for j in range(n_h):
-            fh = (j + 1) * f0
-            half = slip_tolerance * fh + native_df
-            bg_half = max(0.5 * f0, 12.0 * native_df) + half
-            lo, hi = max(math.floor((fh - half) / df_hz), 1), math.ceil((fh + half) / df_hz)
-            blo, bhi = math.floor((fh - bg_half) / df_hz), math.ceil((fh + bg_half) / df_hz)
-            ok = not any(abs(e - fh) <= half for e in exclude_hz) and blo >= 1 and bhi + 1 < n_bins
-            ok = ok and hi > lo
-            if not ok:
-                lo, hi, blo, bhi = 1, 2, 1, 3
-            win_idx.append(np.arange(lo - 1, hi + 2))
-            bg_idx.append(np.r_[blo : max(lo - gap, blo + 1), hi + 1 + gap : bhi + 1])
-            line_ok.append(ok)
-            w_eff.append(max(1.0, (hi - lo + 1) * df_hz / native_df))
-            top_hz.append(bhi * df_hz)
-
-    def padded(rows):
-        width = max(r.size for r in rows)
-        idx = np.zeros((len(rows), width), dtype=int)
-        mask = np.zeros((len(rows), width), dtype=bool)
-        for i, r in enumerate(rows):
-            idx[i, : r.size], mask[i, : r.size] = r, True
-        return idx, mask
-
-    widx, wmask = padded(win_idx)
-    bidx, bmask = padded(bg_idx)
+    # the index matrices of a long record's fine grid are large and rarely met again: not kept
+    lines_of = _comb_lines if n_bins <= _CACHED_BINS else _comb_lines.__wrapped__
+    widx, wmask, bg_idx, line_ok, w_eff, top_hz = lines_of(
+        tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), native_df, int(n_bins),
+        tuple(float(e) for e in exclude_hz))
     seg = np.where(wmask, ses[..., widx], -np.inf)  # (..., L, W)
     interior = seg[..., 1:-1]
     is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
@@ -217,10 +267,8 @@ def harmonic_evidence(
     k = np.argmax(cand, axis=-1)
     peak = np.take_along_axis(cand, k[..., None], axis=-1)[..., 0]
     peak = np.where(np.isfinite(peak), peak, 0.0)
-    bg = np.sort(np.where(bmask, ses[..., bidx], np.inf), axis=-1)
-    cnt = bmask.sum(axis=-1)
-    lines = np.arange(cnt.size)
-    med = 0.5 * (bg[..., lines, (cnt - 1) // 2] + bg[..., lines, cnt // 2])
+    med = _background_median(ses, bg_idx)
+    lines = np.arange(len(bg_idx))
     ok = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[..., None]) & (med > 0)
     rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
     lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan)
