@@ -241,6 +241,11 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     f_lines = min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo)
     p_vc = _vc_power(_periodogram(xc), df, f_bpfo, f_lines, s.slip_tolerance)
     p_vc = max(p_vc, 1e-12 * power)
+    # only the SES bins up to the top harmonic's background window are ever read: each band's SES
+    # is cut there at once (keeping whole rows held ~n floats per level: GiBs at 1e7 samples)
+    f_top = float(f0s.max())
+    top = n_h * f_top * (1 + s.slip_tolerance) + max(0.5 * f_top, 12 * df) + 2 * df
+    max_cols = math.ceil(top / df) + 6
     los, his, sess = [], [], []
     for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
         width = hi[0] - lo[0]
@@ -256,14 +261,11 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
         win = np.hanning(m2 + 2)[1:-1]
         los.append(lo[rows])
         his.append(hi[rows])
-        sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win.sum()))
+        sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win.sum()))
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)
-    # only the SES bins up to the top harmonic's background window are ever read
-    f_top = float(f0s.max())
-    top = n_h * f_top * (1 + s.slip_tolerance) + max(0.5 * f_top, 12 * df) + 2 * df
-    n_cols = min(max(a.shape[1] for a in sess), math.ceil(top / df) + 6)
+    n_cols = max(a.shape[1] for a in sess)
     ses = np.zeros((lo.size, n_cols))
     r0 = 0
     for a in sess:
