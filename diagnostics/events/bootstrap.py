@@ -49,12 +49,22 @@ def bootstrap_t_ab(fit: TwoEventFit, influence: Influence, settings: EventSettin
     return Bootstrap(t_a=t_a, t_b=t_b, inliers=inliers, t_ab=boot, notes=notes)
 
 
+#: Elements of one gathered block of resampled passages in :func:`_bootstrap_t_ab` (bounds memory).
+_GATHER_BLOCK = 1 << 22
+
+
 def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
     """T_AB (samples) of bootstrap templates: passages resampled with replacement, each re-fitted by a
     few (batched) Gauss–Newton steps from the template solution."""
     gen = np.random.default_rng(rng)
     k = windows.shape[0]
-    tpl = windows[gen.integers(0, k, size=(int(n_boot), k))].mean(axis=1)
+    draws = gen.integers(0, k, size=(int(n_boot), k))
+    # averaged a block of replicates at a time: the gathered (n_boot, k, width) array is GiBs on a
+    # long record (k passages); each replicate's mean is summed in the same order either way
+    tpl = np.empty((draws.shape[0], windows.shape[1]))
+    step = max(1, _GATHER_BLOCK // max(k * windows.shape[1], 1))
+    for a in range(0, draws.shape[0], step):
+        tpl[a:a + step] = windows[draws[a:a + step]].mean(axis=1)
     ta = np.full(tpl.shape[0], float(t_a))
     tb = np.full(tpl.shape[0], float(t_b))
     for _ in range(n_iter):
