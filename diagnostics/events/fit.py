@@ -25,6 +25,11 @@ from spall_core.errors import SignalError
 
 __all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
 
+try:  # the generalized ufunc behind np.linalg.lstsq (see _lstsq_stack)
+    from numpy.linalg._umath_linalg import lstsq as _UMATH_LSTSQ
+except ImportError:  # pragma: no cover - a numpy without it: one lstsq call per matrix
+    _UMATH_LSTSQ = None
+
 #: B is searched within ±8 samples of the aligned exit (the alignment's own residual is ~1 sample),
 #: on a grid of ±4 samples by 1/4 sample around the envelope's maximum.
 EXIT_SEARCH_HALF = 8
@@ -183,6 +188,25 @@ def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
     return best
 
 
+def _lstsq_stack(a, b):
+    """``np.linalg.lstsq(a[i], b[i])[0]`` for every i of a stack a (k, m, p), b (k, m) → (k, p).
+
+    The LAPACK routine behind ``lstsq`` called once on the whole stack (numpy's own generalized
+    ufunc, which ``lstsq`` calls for a single matrix): the same solution bit for bit, without the
+    per-call overhead. Falls back to one ``lstsq`` per matrix where that private ufunc is missing.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if _UMATH_LSTSQ is None or 0 in a.shape:
+        return np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
+    m, p = a.shape[-2:]
+    rcond = np.finfo(float).eps * max(m, p)  # lstsq's default
+    with np.errstate(all="ignore"):
+        x = _UMATH_LSTSQ(a, b[..., None], rcond, signature="ddd->ddid")[0][..., 0]
+    if not np.isfinite(x).all():  # a failed solve: lstsq's own error (or result) instead
+        return np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
+    return x
+
+
 def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
     """Coarse onset of a band-limited step of the given sign.
 
@@ -193,23 +217,28 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
     — among steps at least ``min_height`` of the largest well-explained one (the share is scale-free, so
     a small noise dip in a quiet stretch must not pass for the entry).
     """
+    grid = np.asarray(grid, float)
     shares = np.zeros(len(grid))
     heights = np.zeros(len(grid))
-    for i, t in enumerate(grid):
-        m = (n > t - before) & (n < t + after)
-        n_in = int(np.count_nonzero(m))
-        if n_in < 5:
-            continue
-        ym, rel = y[m], n[m] - t
-        base = np.column_stack([np.ones(n_in), rel])
-        full = np.column_stack([base, step(rel)])
-        c0, *_ = np.linalg.lstsq(base, ym, rcond=None)
-        c1, *_ = np.linalg.lstsq(full, ym, rcond=None)
-        r0 = ym - base @ c0
-        r1 = ym - full @ c1
-        if np.sign(c1[2]) == sign:
-            shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
-            heights[i] = abs(c1[2])
+    inside = (n[None, :] > grid[:, None] - before) & (n[None, :] < grid[:, None] + after)
+    rows = [np.flatnonzero(row) for row in inside]
+    # the onsets whose windows hold the same number of samples are solved as one stack (the
+    # same LAPACK solve per window as one call each, without ~450 calls' overhead per record)
+    for n_in in sorted({r.size for r in rows if r.size >= 5}):
+        sel = [i for i, r in enumerate(rows) if r.size == n_in]
+        idx = np.array([rows[i] for i in sel])
+        ym_all, rel_all = y[idx], n[idx] - grid[sel][:, None]
+        base_all = np.stack([np.ones_like(rel_all), rel_all], axis=-1)
+        full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
+        c0_all = _lstsq_stack(base_all, ym_all)
+        c1_all = _lstsq_stack(full_all, ym_all)
+        for j, i in enumerate(sel):
+            ym, base, full, c0, c1 = ym_all[j], base_all[j], full_all[j], c0_all[j], c1_all[j]
+            r0 = ym - base @ c0
+            r1 = ym - full @ c1
+            if np.sign(c1[2]) == sign:
+                shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+                heights[i] = abs(c1[2])
     if not shares.any():
         return None, 0.0
     good = shares >= 0.5 * shares.max()
@@ -257,13 +286,27 @@ def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
 
 def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
     """Entry onset on ``grid``: two-pulse fit (B re-fitted) of least RSS whose A has B's opposite sign."""
+    grid = np.asarray(grid, float)
+    margin = settings.fit_margin_samples
+    inside = (n[None, :] > grid[:, None] - margin) & (n[None, :] < t_b + margin)
+    rows = [np.flatnonzero(row) for row in inside]
+    fits = [None] * len(grid)
+    # windows of one length solved as one stack (_lstsq_stack: the same solutions as _pair_rss)
+    for size in sorted({r.size for r in rows}):
+        sel = [i for i, r in enumerate(rows) if r.size == size]
+        idx = np.array([rows[i] for i in sel])
+        nn = n[idx]
+        design = np.stack([pulse(nn - grid[sel][:, None]), pulse(nn - t_b)], axis=-1)
+        yy = y[idx]
+        coefs = _lstsq_stack(design, yy)
+        for j, i in enumerate(sel):
+            res = yy[j] - design[j] @ coefs[j]
+            fits[i] = (float(res @ res), coefs[j])
     best = (math.inf, None, 0.0)
-    for t_a in grid:
-        m = (n > t_a - settings.fit_margin_samples) & (n < t_b + settings.fit_margin_samples)
-        r, coef = _pair_rss(y[m], n[m], pulse, t_a, t_b)
+    for t_a, m, (r, coef) in zip(grid, rows, fits, strict=True):
         a, b = coef[0], coef[1]
         # compare windows of different length by the RSS per sample
-        r /= m.sum()
+        r /= np.intp(m.size)
         if np.sign(a) == -np.sign(amp_b) and np.sign(b) == np.sign(amp_b) and r < best[0]:
             best = (r, float(t_a), float(a))
     return best[1], best[2]
