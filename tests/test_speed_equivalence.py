@@ -146,3 +146,138 @@ def test_entry_foot_is_the_full_scans_choice_including_ties():
         core = int(rng.integers(n // 2, n - 1))
         crossing = int(rng.integers(0, core + 1))
         assert _foot(lev, crossing, core) == _foot_full_scan(lev, crossing, core), trial
+
+
+def _background_median_full_sort(ses, bg_idx):
+    # diagnostics.faults.harmonic_evidence's median as it was: one padded matrix, fully sorted
+    width = max(r.size for r in bg_idx)
+    idx = np.zeros((len(bg_idx), width), dtype=int)
+    mask = np.zeros((len(bg_idx), width), dtype=bool)
+    for i, r in enumerate(bg_idx):
+        idx[i, : r.size], mask[i, : r.size] = r, True
+    bg = np.sort(np.where(mask, ses[..., idx], np.inf), axis=-1)
+    cnt = mask.sum(axis=-1)
+    lines = np.arange(cnt.size)
+    return 0.5 * (bg[..., lines, (cnt - 1) // 2] + bg[..., lines, cnt // 2])
+
+
+@pytest.mark.parametrize("lead", [(), (7,), (3, 5)])
+def test_background_median_by_partition_is_the_full_sorts(lead, monkeypatch):
+    from diagnostics import faults
+
+    rng = np.random.default_rng(len(lead))
+    for trial in range(40):
+        n_bins = int(rng.integers(20, 400))
+        ses = rng.rayleigh(1.0, (*lead, n_bins))
+        if trial % 2:  # many exact ties
+            ses = np.round(ses, 1)
+        bg_idx = tuple(np.sort(rng.choice(n_bins, int(rng.integers(1, n_bins)), replace=False))
+                       for _ in range(int(rng.integers(1, 9))))
+        ref = _background_median_full_sort(ses, bg_idx)
+        assert np.array_equal(faults._background_median(ses, bg_idx), ref)
+        monkeypatch.setattr(faults, "_MEDIAN_BLOCK", 7)  # blocks of one or a few rows
+        assert np.array_equal(faults._background_median(ses, bg_idx), ref)
+        monkeypatch.undo()
+
+
+def test_comb_line_indices_are_cached_and_read_only():
+    from diagnostics.faults import _comb_lines, harmonic_evidence
+
+    ses = np.random.default_rng(1).rayleigh(1.0, (4, 3000))
+    a = harmonic_evidence(ses, 1.875, [60.5, 91.0], n_harmonics=3, slip_tolerance=0.02)
+    hits = _comb_lines.cache_info().hits
+    b = harmonic_evidence(ses, 1.875, [60.5, 91.0], n_harmonics=3, slip_tolerance=0.02)
+    assert _comb_lines.cache_info().hits == hits + 1
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    widx = _comb_lines.__wrapped__((60.5,), 3, 0.02, 1.875, 1.875, 3000, ())[0]
+    with pytest.raises(ValueError):
+        _comb_lines((60.5,), 3, 0.02, 1.875, 1.875, 3000, ())[0][0, 0] = widx[0, 0] + 1
+
+
+def test_stacked_least_squares_are_lstsq_bit_for_bit():
+    from diagnostics.events.fit import _lstsq_stack
+
+    rng = np.random.default_rng(5)
+    for m, p in [(8, 2), (7, 3), (30, 2), (3, 3)]:
+        a, b = rng.normal(size=(25, m, p)), rng.normal(size=(25, m))
+        a[3, :, -1] = a[3, :, 0]  # a rank-deficient one
+        ref = np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
+        assert np.array_equal(_lstsq_stack(a, b), ref)
+
+
+def _onset_scan_one_by_one(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
+    # diagnostics.events.fit._onset_scan as it was: two lstsq calls per onset
+    shares, heights = np.zeros(len(grid)), np.zeros(len(grid))
+    for i, t in enumerate(grid):
+        m = (n > t - before) & (n < t + after)
+        n_in = int(np.count_nonzero(m))
+        if n_in < 5:
+            continue
+        ym, rel = y[m], n[m] - t
+        base = np.column_stack([np.ones(n_in), rel])
+        full = np.column_stack([base, step(rel)])
+        c0, *_ = np.linalg.lstsq(base, ym, rcond=None)
+        c1, *_ = np.linalg.lstsq(full, ym, rcond=None)
+        r0, r1 = ym - base @ c0, ym - full @ c1
+        if np.sign(c1[2]) == sign:
+            shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+            heights[i] = abs(c1[2])
+    if not shares.any():
+        return None, 0.0
+    good = shares >= 0.5 * shares.max()
+    tall = heights >= min_height * heights[good].max()
+    padded = np.r_[-1.0, shares, -1.0]
+    local = (shares >= padded[:-2]) & (shares >= padded[2:])
+    peaks = np.flatnonzero(local & tall & (shares >= keep * shares[tall].max()))
+    if peaks.size == 0:
+        peaks = np.flatnonzero(tall)
+    return float(grid[peaks[0]]), float(shares[peaks[0]])
+
+
+def _scan_entry_one_by_one(y, n, pulse, t_b, amp_b, grid, margin):
+    # diagnostics.events.fit._scan_entry as it was: one _pair_rss (lstsq) per onset
+    best = (np.inf, None, 0.0)
+    for t_a in grid:
+        m = (n > t_a - margin) & (n < t_b + margin)
+        d = np.column_stack([pulse(n[m] - t_a), pulse(n[m] - t_b)])
+        coef, *_ = np.linalg.lstsq(d, y[m], rcond=None)
+        res = y[m] - d @ coef
+        r = float(res @ res) / m.sum()
+        if np.sign(coef[0]) == -np.sign(amp_b) and np.sign(coef[1]) == np.sign(amp_b) and r < best[0]:
+            best = (r, float(t_a), float(coef[0]))
+    return best[1], best[2]
+
+
+def test_batched_onset_and_entry_scans_are_the_one_by_one_scans():
+    from diagnostics.events.fit import _onset_scan, _scan_entry
+
+    s = EventSettings()
+    step, pulse = lowpass_step(s), step_pulse(s)
+    rng = np.random.default_rng(11)
+    for trial in range(120):
+        size = int(rng.integers(60, 700))
+        n = np.arange(size, dtype=float)
+        y = rng.normal(size=size).cumsum() * rng.uniform(0.01, 10.0)
+        if trial % 4 == 0:  # coarse values: exact ties between onsets
+            y = np.round(y, 1)
+        lo = rng.uniform(2.0, size - 30.0)
+        grid = np.union1d(np.arange(lo, lo + 16.0, 0.25), np.arange(lo + 10.0, lo + 18.0, 0.25))
+        t_b = lo + 20.0
+        entry = np.arange(t_b - 12.0, t_b - 0.75, 0.125)
+        for sign in (-1.0, 1.0):
+            ref = _onset_scan_one_by_one(y, n, step, grid, sign=sign)
+            assert _onset_scan(y, n, step, grid, sign=sign) == ref
+            assert (_scan_entry(y, n, pulse, t_b, sign, entry, s)
+                    == _scan_entry_one_by_one(y, n, pulse, t_b, sign, entry, s.fit_margin_samples))
+
+
+def test_bootstrap_in_blocks_is_the_bootstrap_in_one_gather(monkeypatch):
+    from diagnostics.events import bootstrap
+
+    rng = np.random.default_rng(2)
+    pulse = step_pulse(EventSettings())
+    n = np.arange(40, 80, dtype=float)
+    windows = 0.05 * rng.normal(size=(57, n.size)) + pulse(n - 55.3) - 0.8 * pulse(n - 61.9)
+    ref = bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3)
+    monkeypatch.setattr(bootstrap, "_GATHER_BLOCK", 3 * 57 * n.size)  # blocks of 3 replicates
+    assert np.array_equal(bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3), ref)
