@@ -158,6 +158,29 @@ def _background_median(ses, bg_idx):
 _CACHED_BINS = 1 << 17
 
 
+def _window_peaks(ses, widx, wmask):
+    """Index in the window (interior position) and height of the largest local maximum of every
+    search window ``ses[..., widx[l]]`` → two arrays (..., L); height 0 where there is none.
+
+    Computed a block of rows at a time (the gathered rows × lines × window array and its
+    temporaries grow with the record length); every row's result is the same either way.
+    """
+    lead = ses.shape[:-1]
+    flat = ses.reshape(-1, ses.shape[-1])
+    k = np.empty((flat.shape[0], widx.shape[0]), dtype=np.intp)
+    peak = np.empty((flat.shape[0], widx.shape[0]))
+    step = max(1, _MEDIAN_BLOCK // max(widx.size, 1))
+    for a in range(0, flat.shape[0], step):
+        seg = np.where(wmask, flat[a:a + step][:, widx], -np.inf)  # (rows, L, W)
+        interior = seg[..., 1:-1]
+        is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
+        cand = np.where(is_max, interior, -np.inf)
+        kb = np.argmax(cand, axis=-1)
+        pb = np.take_along_axis(cand, kb[..., None], axis=-1)[..., 0]
+        k[a:a + step], peak[a:a + step] = kb, np.where(np.isfinite(pb), pb, 0.0)
+    return k.reshape(*lead, -1), peak.reshape(*lead, -1)
+
+
 @functools.lru_cache(maxsize=256)
 def _comb_lines(f0s, n_h, slip_tolerance, df_hz, native_df, n_bins, exclude_hz):
     """Index matrices of every line of :func:`harmonic_evidence`'s combs (cached, read-only).
@@ -260,13 +283,7 @@ def harmonic_evidence(
     widx, wmask, bg_idx, line_ok, w_eff, top_hz = lines_of(
         tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), native_df, int(n_bins),
         tuple(float(e) for e in exclude_hz))
-    seg = np.where(wmask, ses[..., widx], -np.inf)  # (..., L, W)
-    interior = seg[..., 1:-1]
-    is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
-    cand = np.where(is_max, interior, -np.inf)
-    k = np.argmax(cand, axis=-1)
-    peak = np.take_along_axis(cand, k[..., None], axis=-1)[..., 0]
-    peak = np.where(np.isfinite(peak), peak, 0.0)
+    k, peak = _window_peaks(ses, widx, wmask)
     med = _background_median(ses, bg_idx)
     lines = np.arange(len(bg_idx))
     ok = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[..., None]) & (med > 0)
@@ -478,7 +495,11 @@ def identify_fault(
     e2 -= e2.mean()
     win = np.hanning(n + 2)[1:-1]
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
-    ses = np.abs(sfft.rfft(e2 * win, n=n_fft)) * (2.0 / win.sum())
+    spec = sfft.rfft(e2 * win, n=n_fft)
+    del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
+    ses = np.abs(spec)
+    del spec
+    ses *= 2.0 / win.sum()
     df = fs / n_fft
     native_df = fs / n
 
@@ -566,7 +587,7 @@ def identify_fault(
         "n_harmonics": n_h,
         "slip_tolerance": tol,
         "ses_frequencies_hz": _readonly(np.arange(ses.size) * df),
-        "ses": _readonly(ses.copy()),
+        "ses": _readonly(ses),  # no one else holds it: kept as is, not copied
     }
     if scores[best] <= threshold_score:
         log.info(
