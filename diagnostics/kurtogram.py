@@ -211,17 +211,62 @@ def _check_levels(n_levels, n: int) -> int:
     return int(n_levels)
 
 
+#: Complex envelope samples the filter bank yields at once: a row of many bands comes in blocks of
+#: bands (every band is transformed on its own either way), so a long record's rows never sit in
+#: memory whole (a row of a 10⁷-sample record is 10⁷ complex samples, 160 MB, before temporaries).
+BANK_BLOCK = 1 << 22
+
+
+#: Bands of more bins than this get their envelope on a slightly finer grid, the next length whose
+#: FFT is fast (:func:`scipy.fft.next_fast_len`, < 0.1 % more samples). The band count of the 1/3
+#: levels leaves band lengths with large prime factors (166,667 bins per band at 10⁶ samples), whose
+#: FFTs cost 5–10 × more: 3/4 of the diagnosis of a 10⁷-sample record. The envelope is the same band-
+#: limited signal sampled at other instants (zero-padding in frequency), so its kurtosis and SES change
+#: only in the last digits; shorter bands (every record up to 393,216 samples: the rigs' 8192-point
+#: records, HIT-SM's 262,144) keep their exact lengths, i.e. bit-identical results.
+EXACT_BAND_BINS = 1 << 16
+
+
+def _envelope_length(m: int) -> int:
+    """Samples per band of the critically sampled envelope (``m`` bins, or a fast length above
+    :data:`EXACT_BAND_BINS`)."""
+    return m if m <= EXACT_BAND_BINS else sfft.next_fast_len(m)
+
+
 def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
-    """Yield (level, lo_hz, hi_hz, complex envelopes (n_bands, oversample·m)) per row."""
+    """Yield (level, lo_hz, hi_hz, complex envelopes (bands, oversample·m)) per row, a row of a long
+    record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`)."""
     n = x.size
     spec = sfft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
         idx, mask = _band_bins(n, n_bands)
-        bands = np.where(mask, spec[idx], 0.0)
-        m = bands.shape[1]
-        env = sfft.ifft(bands, n=oversample * m, axis=-1)
+        m = _envelope_length(idx.shape[1])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
-        yield level, edges[:-1], edges[1:], env
+        step = max(1, BANK_BLOCK // (oversample * m))
+        for a in range(0, n_bands, step):
+            bands = np.where(mask[a:a + step], spec[idx[a:a + step]], 0.0)
+            env = sfft.ifft(bands, n=oversample * m, axis=-1)
+            yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
+
+
+@functools.lru_cache(maxsize=64)
+def _hann_inner(m):
+    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, cached read-only."""
+    win = np.hanning(m + 2)[1:-1]
+    win.setflags(write=False)
+    return win, win.sum()
+
+
+def _whole_rows(rows_out):
+    """Join the blocks of one row of (level, lo, hi, kurtosis) that :func:`_filter_bank` split."""
+    out = []
+    for level, lo, hi, kurt in rows_out:
+        if out and out[-1][0] == level:
+            _, lo0, hi0, k0 = out[-1]
+            out[-1] = (level, np.r_[lo0, lo], np.r_[hi0, hi], np.r_[k0, kurt])
+        else:
+            out.append((level, lo, hi, kurt))
+    return out
 
 
 def _kurt(env):
@@ -300,7 +345,7 @@ def fast_kurtogram(x, fs, *, n_levels: int | None = None) -> Kurtogram:
     x = as_signal(x, min_samples=64)
     n_levels = _check_levels(n_levels, x.size)
     rows_out = [(lv, lo, hi, _kurt(env)) for lv, lo, hi, env in _filter_bank(x, fs, n_levels)]
-    return _assemble(fs, x.size, n_levels, rows_out)
+    return _assemble(fs, x.size, n_levels, _whole_rows(rows_out))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -446,16 +491,16 @@ def select_band(
         rows_out.append((level, lo, hi, kurt))
         if ff is None:
             continue
-        e2 = env.real**2 + env.imag**2
-        e2 -= e2.mean(axis=-1, keepdims=True)
-        win = np.hanning(m2 + 2)[1:-1]
-        ses = np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win.sum())
         width = hi[0] - lo[0]
         fits = np.array([math.floor(width / f0) >= min(2, n_h) + 0.5 for f0 in f0s])
         if not fits.any():  # the band is too narrow to carry any comb
             row_scores.append(np.zeros(lo.size))
             row_types.append(np.full(lo.size, "", dtype=object))
             continue
+        e2 = env.real**2 + env.imag**2
+        e2 -= e2.mean(axis=-1, keepdims=True)
+        win, win_sum = _hann_inner(m2)
+        ses = np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win_sum)
         ev = harmonic_evidence(
             ses,
             native_df,
@@ -472,7 +517,7 @@ def select_band(
         best_type = np.where(best > 0, kinds[fits][k], "")
         row_scores.append(best)
         row_types.append(best_type)
-    kg = _assemble(fs, n, n_levels, rows_out)
+    kg = _assemble(fs, n, n_levels, _whole_rows(rows_out))
     width = kg.band_hi_hz - kg.band_lo_hz
 
     def cand(i, score, kind):
