@@ -128,26 +128,42 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
     anchors = complete(_align(signal.sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
     if anchors.size < MIN_PASSAGES:
         raise SignalError(f"fewer than {MIN_PASSAGES} passages survive alignment; use a longer record")
-    windows = _windows(y, anchors - pre, length)
-    raw_windows = _windows(source, anchors - pre, length)
+    windows, raw_windows = _windows_of((y, source), anchors - pre, length)
     template, noise_rms = average(windows)
     return Passages(anchors=anchors, pre=pre, length=length, windows=windows, raw_windows=raw_windows,
                     template=template, template_raw=raw_windows.mean(axis=0), noise_rms=noise_rms)
 
 
+#: Complex spectrum bins :func:`_windows_of` shifts at once: the passages of a long record come in
+#: blocks (each row is transformed alone either way), bounding the (passages × bins) temporaries.
+WINDOW_BLOCK = 1 << 19
+
+
 def _windows(y, starts, length, pad=16):
     """Rows ``y[s : s + length]`` for fractional starts ``s`` (band-limited FFT shift, batched)."""
+    return _windows_of((y,), starts, length, pad)[0]
+
+
+def _windows_of(ys, starts, length, pad=16):
+    """:func:`_windows` of several records at the same starts (the shift phasors computed once)."""
     starts = np.asarray(starts, float)
     i = np.floor(starts).astype(int)
     frac = starts - i
     span = length + 2 * pad
-    padded = np.pad(y, (span, span))
-    idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
-    seg = padded[np.clip(idx, 0, padded.size - 1)]
     n_fft = sfft.next_fast_len(2 * span, real=True)
-    spec = sfft.rfft(seg, n_fft, axis=1)
-    spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
-    return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
+    n_bins = n_fft // 2 + 1
+    padded = [np.pad(y, (span, span)) for y in ys]
+    out = [np.empty((starts.size, n_fft)) for _ in ys]
+    step = max(1, WINDOW_BLOCK // n_bins)
+    for a in range(0, starts.size, step):
+        idx = (i[a:a + step] - pad + span)[:, None] + np.arange(span)[None, :]
+        shift = np.exp(2j * np.pi * np.outer(frac[a:a + step], np.arange(n_bins)) / n_fft)
+        for p, o in zip(padded, out, strict=True):
+            spec = sfft.rfft(p[np.clip(idx, 0, p.size - 1)], n_fft, axis=1)
+            spec *= shift
+            o[a:a + step] = sfft.irfft(spec, n_fft, axis=1)
+    # the rows are views into the whole inverse transforms, laid out as they always were
+    return [o[:, pad:pad + length] for o in out]
 
 
 def _xcorr_lags(windows, ref, max_lag):
