@@ -184,8 +184,8 @@ def _rows(n_levels: int):
 
 
 @functools.lru_cache(maxsize=64)
-def _band_bins(n: int, n_bands: int):
-    """Gather indices (n_bands, m) and mask of the rfft bins of each equal-width band (cached, read-only)."""
+def _band_starts(n: int, n_bands: int):
+    """First rfft bin and bin count of each equal-width band, and the largest count (cached, read-only)."""
     # bins 0 .. ceil(n/2) - 1: the (real) Nyquist bin of an even n is left out, so that binary
     # bands of a power-of-two record hold exactly n / 2^(k+1) bins (integer decimation)
     n_bins = (n + 1) // 2
@@ -193,10 +193,20 @@ def _band_bins(n: int, n_bands: int):
     band_of = np.minimum((2 * j * n_bands) // n, n_bands - 1)
     start = np.searchsorted(band_of, np.arange(n_bands), side="left")
     count = np.bincount(band_of, minlength=n_bands)
-    m = int(count.max())
+    return _ro(start), _ro(count), int(count.max())
+
+
+def _band_bins(n: int, n_bands: int, rows=slice(None)):
+    """Gather indices (bands, m) and mask of the rfft bins of the equal-width bands ``rows``.
+
+    Built when needed from the cached band starts (whole matrices of every row are n integers each:
+    cached, they held ~0.8 GB at 10⁷ samples).
+    """
+    start, count, m = _band_starts(n, n_bands)
+    start, count = start[rows], count[rows]
     idx = start[:, None] + np.arange(m)[None, :]
     mask = np.arange(m)[None, :] < count[:, None]
-    return _ro(np.where(mask, idx, 0)), _ro(mask)
+    return np.where(mask, idx, 0), mask
 
 
 def _check_levels(n_levels, n: int) -> int:
@@ -239,12 +249,12 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
     n = x.size
     spec = sfft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
-        idx, mask = _band_bins(n, n_bands)
-        m = _envelope_length(idx.shape[1])
+        m = _envelope_length(_band_starts(n, n_bands)[2])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
         step = max(1, BANK_BLOCK // (oversample * m))
         for a in range(0, n_bands, step):
-            bands = np.where(mask[a:a + step], spec[idx[a:a + step]], 0.0)
+            idx, mask = _band_bins(n, n_bands, slice(a, a + step))
+            bands = np.where(mask, spec[idx], 0.0)
             env = sfft.ifft(bands, n=oversample * m, axis=-1)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
 
