@@ -281,3 +281,64 @@ def test_bootstrap_in_blocks_is_the_bootstrap_in_one_gather(monkeypatch):
     ref = bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3)
     monkeypatch.setattr(bootstrap, "_GATHER_BLOCK", 3 * 57 * n.size)  # blocks of 3 replicates
     assert np.array_equal(bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3), ref)
+
+
+def _record(n, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 15360.0
+    x = rng.standard_normal(n)
+    for t0 in np.arange(0.003, t[-1], 1 / 75.0):  # bursts ringing at 3.5 kHz, 75 per second
+        tau = np.maximum(t - t0, 0.0)
+        x += 8.0 * np.where(t >= t0, np.exp(-900 * tau) * np.sin(2 * np.pi * 3500 * tau), 0.0)
+    return x
+
+
+def test_filter_bank_in_blocks_of_bands_gives_the_same_selection(monkeypatch):
+    from diagnostics import kurtogram
+
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    x = _record(20000)
+    ref = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+    ref_k = kurtogram.fast_kurtogram(x, 15360.0)
+    monkeypatch.setattr(kurtogram, "BANK_BLOCK", 700)  # a few bands per block, a band per block
+    got = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+    got_k = kurtogram.fast_kurtogram(x, 15360.0)
+    assert got.to_dict() == ref.to_dict() and got_k.to_dict() == ref_k.to_dict()
+
+
+def test_only_long_bands_get_a_fast_envelope_length():
+    from scipy import fft as sfft
+
+    from diagnostics.kurtogram import EXACT_BAND_BINS, _envelope_length
+
+    assert _envelope_length(43691) == 43691  # HIT-SM's 1/3-level bands: exact
+    assert _envelope_length(EXACT_BAND_BINS) == EXACT_BAND_BINS
+    m = 166667  # a prime: the 1/3 level of a 10^6-sample record
+    assert _envelope_length(m) == sfft.next_fast_len(m) and 0 < _envelope_length(m) - m < 1e-3 * m
+
+
+def test_windows_in_blocks_and_pairs_are_the_plain_windows(monkeypatch):
+    from scipy import fft as sfft
+
+    from diagnostics.events import passages
+
+    def plain(y, starts, length, pad=16):  # diagnostics.events.passages._windows as it was
+        i = np.floor(starts).astype(int)
+        frac = starts - i
+        span = length + 2 * pad
+        padded = np.pad(y, (span, span))
+        idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
+        n_fft = sfft.next_fast_len(2 * span, real=True)
+        spec = sfft.rfft(padded[np.clip(idx, 0, padded.size - 1)], n_fft, axis=1)
+        spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
+        return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
+
+    rng = np.random.default_rng(4)
+    y, x = rng.standard_normal(5000), rng.standard_normal(5000)
+    starts = np.sort(rng.uniform(-5.0, 4900.0, 60))
+    a, b = plain(y, starts, 90), plain(x, starts, 90)
+    for block in (passages.WINDOW_BLOCK, 500, 1):
+        monkeypatch.setattr(passages, "WINDOW_BLOCK", block)
+        c, d = passages._windows_of((y, x), starts, 90)
+        assert np.array_equal(a, c) and np.array_equal(b, d) and a.strides == c.strides
+        assert np.array_equal(passages._windows(y, starts, 90), a)
