@@ -193,6 +193,34 @@ def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
     return total
 
 
+def _comb_block(block, n_cols, df, f0s, n_h, s, max_hz):
+    """(available, score, line amplitude) of every comb in a block of band SES rows, padded with
+    zeros to ``n_cols`` bins (:func:`comb_statistics`)."""
+    ses = np.zeros((block.shape[0], n_cols))
+    ses[:, : block.shape[1]] = block[:, :n_cols]
+    ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
+                           max_hz=max_hz)
+    ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
+    rows = ses.shape[0]
+    peak = np.take_along_axis(ses, ev["peak_index"].reshape(rows, -1), axis=-1).reshape(ratio.shape)
+    med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
+    # line power over the slip window, less the Rayleigh noise expectation med²/ln 2 per bin,
+    # over the Hann ENBW (1.5 bins): an unbiased line amplitude, smeared lines included
+    c2 = np.concatenate([np.zeros((rows, 1)), np.cumsum(ses**2, axis=-1)], axis=-1)
+    amp = np.zeros(ratio.shape)
+    for j, f0 in enumerate(f0s):
+        for h in range(n_h):
+            fh = (h + 1) * f0
+            half = s.slip_tolerance * fh + df
+            a = max(math.floor((fh - half) / df), 1)
+            b = min(math.ceil((fh + half) / df), ses.shape[1] - 1)
+            if a >= ses.shape[1]:  # beyond these bands' bins: a line none of them can use
+                continue
+            e2w = c2[:, b + 1] - c2[:, a] - (b - a + 1) * med[:, j, h] ** 2 / math.log(2.0)
+            amp[:, j, h] = np.sqrt(np.maximum(e2w, 0.0) / 1.5)
+    return ev["available"], ev["score"], amp
+
+
 def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettings | None = None,
                     n_levels: int | None = None) -> dict[str, CombEvidence]:
     """``S``, ``Z_tot`` and ``Z_vc`` of every fault comb over the kurtogram bands above ``f_vc``.
@@ -265,30 +293,16 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)
+    # each block of bands on its own SES bins (one matrix padded to the widest band's SES was
+    # ~1.6 GB at 1e7 samples); a line any band can use lies inside that band's own bins, so every
+    # score, amplitude and band is the same as from the padded matrix
     n_cols = max(a.shape[1] for a in sess)
-    ses = np.zeros((lo.size, n_cols))
-    r0 = 0
-    for a in sess:
-        w = min(a.shape[1], n_cols)
-        ses[r0 : r0 + a.shape[0], :w] = a[:, :w]
-        r0 += a.shape[0]
-    ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
-                           max_hz=0.9 * (hi - lo))
-    ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
-    peak = np.take_along_axis(ses, ev["peak_index"].reshape(lo.size, -1), axis=-1).reshape(ratio.shape)
-    med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
-    # line power over the slip window, less the Rayleigh noise expectation med²/ln 2 per bin,
-    # over the Hann ENBW (1.5 bins): an unbiased line amplitude, smeared lines included
-    c2 = np.concatenate([np.zeros((lo.size, 1)), np.cumsum(ses**2, axis=-1)], axis=-1)
-    amp = np.zeros(ratio.shape)
-    for j, f0 in enumerate(f0s):
-        for h in range(n_h):
-            fh = (h + 1) * f0
-            half = s.slip_tolerance * fh + df
-            a = max(math.floor((fh - half) / df), 1)
-            b = min(math.ceil((fh + half) / df), ses.shape[1] - 1)
-            e2w = c2[:, b + 1] - c2[:, a] - (b - a + 1) * med[:, j, h] ** 2 / math.log(2.0)
-            amp[:, j, h] = np.sqrt(np.maximum(e2w, 0.0) / 1.5)
+    parts = [_comb_block(a, min(n_cols, max(a.shape[1], 4)), df, f0s, n_h, s, 0.9 * (h_ - l_))
+             for a, l_, h_ in zip(sess, los, his, strict=True)]
+    available = np.concatenate([p[0] for p in parts])
+    score = np.concatenate([p[1] for p in parts])
+    amp = np.concatenate([p[2] for p in parts])
+    ev = {"available": available, "score": score}
     allowed = ev["available"].sum(axis=-1) >= n_h  # every harmonic inside the band
     mod = np.where(allowed, np.where(ev["available"], amp, 0.0).sum(axis=-1) / n_h, 0.0)
     sc = np.where(allowed, ev["score"], 0.0)
