@@ -193,11 +193,28 @@ def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
     return total
 
 
-def _comb_block(block, n_cols, df, f0s, n_h, s, max_hz):
-    """(available, score, line amplitude) of every comb in a block of band SES rows, padded with
-    zeros to ``n_cols`` bins (:func:`comb_statistics`)."""
-    ses = np.zeros((block.shape[0], n_cols))
-    ses[:, : block.shape[1]] = block[:, :n_cols]
+#: SES elements :func:`comb_statistics` evaluates at once (consecutive blocks of bands are joined
+#: up to this size, each padded only to the widest SES among them).
+COMB_BLOCK = 1 << 21
+
+
+def _groups(sess):
+    """Consecutive runs of the SES blocks ``sess`` whose padded matrix stays within :data:`COMB_BLOCK`."""
+    group, rows, width = [], 0, 0
+    for a in sess:
+        r, w = rows + a.shape[0], max(width, a.shape[1])
+        if group and r * w > COMB_BLOCK:
+            yield group
+            group, r, w = [], a.shape[0], a.shape[1]
+        group.append(a)
+        rows, width = r, w
+    if group:
+        yield group
+
+
+def _comb_block(ses, df, f0s, n_h, s, max_hz):
+    """(available, score, line amplitude) of every comb in a block of band SES rows, zero beyond each
+    band's own bins (:func:`comb_statistics`)."""
     ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
                            max_hz=max_hz)
     ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
@@ -297,8 +314,16 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     # ~1.6 GB at 1e7 samples); a line any band can use lies inside that band's own bins, so every
     # score, amplitude and band is the same as from the padded matrix
     n_cols = max(a.shape[1] for a in sess)
-    parts = [_comb_block(a, min(n_cols, max(a.shape[1], 4)), df, f0s, n_h, s, 0.9 * (h_ - l_))
-             for a, l_, h_ in zip(sess, los, his, strict=True)]
+    parts, r0 = [], 0
+    for group in _groups(sess):
+        rows = sum(a.shape[0] for a in group)
+        ses = np.zeros((rows, min(n_cols, max(4, *(a.shape[1] for a in group)))))
+        k = 0
+        for a in group:
+            ses[k : k + a.shape[0], : a.shape[1]] = a
+            k += a.shape[0]
+        parts.append(_comb_block(ses, df, f0s, n_h, s, 0.9 * (hi[r0 : r0 + rows] - lo[r0 : r0 + rows])))
+        r0 += rows
     available = np.concatenate([p[0] for p in parts])
     score = np.concatenate([p[1] for p in parts])
     amp = np.concatenate([p[2] for p in parts])

@@ -344,19 +344,21 @@ def test_windows_in_blocks_and_pairs_are_the_plain_windows(monkeypatch):
         assert np.array_equal(passages._windows(y, starts, 90), a)
 
 
-def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch):
+@pytest.mark.parametrize("block", [1 << 21, 3000])
+def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch, block):
     from diagnostics import detection
 
     calls, real = [], detection._comb_block
 
-    def spy(block, n_cols, *rest):
-        calls.append((block, rest))
-        return real(block, n_cols, *rest)
+    def spy(ses, *rest):
+        calls.append((ses, rest))
+        return real(ses, *rest)
 
     monkeypatch.setattr(detection, "_comb_block", spy)
+    monkeypatch.setattr(detection, "COMB_BLOCK", block)
     ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
     detection.comb_statistics(_record(30000, seed=3), 15360.0, fault_frequencies_hz=ff)
-    assert len(calls) > 3
+    assert (len(calls) > 3) == (block < 1 << 20)
     # the statistic as it was: every band in one matrix padded to the widest band's SES
     width = max(b.shape[1] for b, _ in calls)
     padded = np.zeros((sum(b.shape[0] for b, _ in calls), width))
@@ -365,9 +367,8 @@ def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch):
         padded[r0:r0 + b.shape[0], :b.shape[1]] = b
         r0 += b.shape[0]
     df, f0s, n_h, s, _ = calls[0][1]
-    max_hz = np.concatenate([rest[-1] for _, rest in calls])
-    avail, score, amp = real(padded, width, df, f0s, n_h, s, max_hz)
-    parts = [real(b, min(width, max(b.shape[1], 4)), *rest) for b, rest in calls]
+    avail, score, amp = real(padded, df, f0s, n_h, s, np.concatenate([rest[-1] for _, rest in calls]))
+    parts = [real(b, *rest) for b, rest in calls]
     assert np.array_equal(np.concatenate([p[0] for p in parts]), avail)
     assert np.array_equal(np.concatenate([p[1] for p in parts]), score)
     amp_blocks = np.concatenate([p[2] for p in parts])
