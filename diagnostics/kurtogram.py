@@ -196,6 +196,17 @@ def _band_starts(n: int, n_bands: int):
     return _ro(start), _ro(count), int(count.max())
 
 
+#: Records up to this many samples keep each row's whole gather matrices cached (n integers a row).
+CACHED_BANK_SAMPLES = 1 << 18
+
+
+@functools.lru_cache(maxsize=64)
+def _band_bins_cached(n: int, n_bands: int):
+    """:func:`_band_bins` of all bands of a row, cached read-only (short records: the same rows recur)."""
+    idx, mask = _band_bins(n, n_bands)
+    return _ro(idx), _ro(mask)
+
+
 def _band_bins(n: int, n_bands: int, rows=slice(None)):
     """Gather indices (bands, m) and mask of the rfft bins of the equal-width bands ``rows``.
 
@@ -253,7 +264,8 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
         step = max(1, BANK_BLOCK // (oversample * m))
         for a in range(0, n_bands, step):
-            idx, mask = _band_bins(n, n_bands, slice(a, a + step))
+            whole = a == 0 and step >= n_bands and n <= CACHED_BANK_SAMPLES
+            idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, slice(a, a + step))
             bands = np.where(mask, spec[idx], 0.0)
             env = sfft.ifft(bands, n=oversample * m, axis=-1)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
