@@ -216,6 +216,51 @@ def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
     return max(total, 0.1 * math.sqrt(var))
 
 
+#: SES elements :func:`comb_statistics` evaluates at once (consecutive blocks of bands are joined
+#: up to this size, each padded only to the widest SES among them).
+COMB_BLOCK = 1 << 21
+
+
+def _groups(sess):
+    """Consecutive runs of the SES blocks ``sess`` whose padded matrix stays within :data:`COMB_BLOCK`."""
+    group, rows, width = [], 0, 0
+    for a in sess:
+        r, w = rows + a.shape[0], max(width, a.shape[1])
+        if group and r * w > COMB_BLOCK:
+            yield group
+            group, r, w = [], a.shape[0], a.shape[1]
+        group.append(a)
+        rows, width = r, w
+    if group:
+        yield group
+
+
+def _comb_block(ses, df, f0s, n_h, s, max_hz):
+    """(available, score, line amplitude) of every comb in a block of band SES rows, zero beyond each
+    band's own bins (:func:`comb_statistics`)."""
+    ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
+                           max_hz=max_hz)
+    ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
+    rows = ses.shape[0]
+    peak = np.take_along_axis(ses, ev["peak_index"].reshape(rows, -1), axis=-1).reshape(ratio.shape)
+    med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
+    # line power over the slip window, less the Rayleigh noise expectation med²/ln 2 per bin,
+    # over the Hann ENBW (1.5 bins): an unbiased line amplitude, smeared lines included
+    c2 = np.concatenate([np.zeros((rows, 1)), np.cumsum(ses**2, axis=-1)], axis=-1)
+    amp = np.zeros(ratio.shape)
+    for j, f0 in enumerate(f0s):
+        for h in range(n_h):
+            fh = (h + 1) * f0
+            half = s.slip_tolerance * fh + df
+            a = max(math.floor((fh - half) / df), 1)
+            b = min(math.ceil((fh + half) / df), ses.shape[1] - 1)
+            if a >= ses.shape[1]:  # beyond these bands' bins: a line none of them can use
+                continue
+            e2w = c2[:, b + 1] - c2[:, a] - (b - a + 1) * med[:, j, h] ** 2 / math.log(2.0)
+            amp[:, j, h] = np.sqrt(np.maximum(e2w, 0.0) / 1.5)
+    return ev["available"], ev["score"], amp
+
+
 def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSettings | None = None,
                     n_levels: int | None = None) -> dict[str, CombEvidence]:
     """``S``, ``Z_tot`` and ``Z_vc`` of every fault comb over the kurtogram bands above ``f_vc``.
@@ -264,6 +309,11 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     f_lines = min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo)
     p_vc = _vc_power(_periodogram(xc), df, f_bpfo, f_lines, s.slip_tolerance)
     p_vc = max(p_vc, 1e-12 * power)
+    # only the SES bins up to the top harmonic's background window are ever read: each band's SES
+    # is cut there at once (keeping whole rows held ~n floats per level: GiBs at 1e7 samples)
+    f_top = float(f0s.max())
+    top = n_h * f_top * (1 + s.slip_tolerance) + max(0.5 * f_top, 12 * df) + 2 * df
+    max_cols = math.ceil(top / df) + 6
     los, his, sess = [], [], []
     for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
         width = hi[0] - lo[0]
@@ -279,37 +329,28 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
         win = np.hanning(m2 + 2)[1:-1]
         los.append(lo[rows])
         his.append(hi[rows])
-        sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win.sum()))
+        sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win.sum()))
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)
-    # only the SES bins up to the top harmonic's background window are ever read
-    f_top = float(f0s.max())
-    top = n_h * f_top * (1 + s.slip_tolerance) + max(0.5 * f_top, 12 * df) + 2 * df
-    n_cols = min(max(a.shape[1] for a in sess), math.ceil(top / df) + 6)
-    ses = np.zeros((lo.size, n_cols))
-    r0 = 0
-    for a in sess:
-        w = min(a.shape[1], n_cols)
-        ses[r0 : r0 + a.shape[0], :w] = a[:, :w]
-        r0 += a.shape[0]
-    ev = harmonic_evidence(ses, df, f0s, n_harmonics=n_h, slip_tolerance=s.slip_tolerance, native_df_hz=df,
-                           max_hz=0.9 * (hi - lo))
-    ratio = np.nan_to_num(ev["ratio"], nan=0.0)  # (bands, types, H)
-    peak = np.take_along_axis(ses, ev["peak_index"].reshape(lo.size, -1), axis=-1).reshape(ratio.shape)
-    med = np.where(ratio > 0, peak / np.where(ratio > 0, ratio, 1.0), 0.0)
-    # line power over the slip window, less the Rayleigh noise expectation med²/ln 2 per bin,
-    # over the Hann ENBW (1.5 bins): an unbiased line amplitude, smeared lines included
-    c2 = np.concatenate([np.zeros((lo.size, 1)), np.cumsum(ses**2, axis=-1)], axis=-1)
-    amp = np.zeros(ratio.shape)
-    for j, f0 in enumerate(f0s):
-        for h in range(n_h):
-            fh = (h + 1) * f0
-            half = s.slip_tolerance * fh + df
-            a = max(math.floor((fh - half) / df), 1)
-            b = min(math.ceil((fh + half) / df), ses.shape[1] - 1)
-            e2w = c2[:, b + 1] - c2[:, a] - (b - a + 1) * med[:, j, h] ** 2 / math.log(2.0)
-            amp[:, j, h] = np.sqrt(np.maximum(e2w, 0.0) / 1.5)
+    # each block of bands on its own SES bins (one matrix padded to the widest band's SES was
+    # ~1.6 GB at 1e7 samples); a line any band can use lies inside that band's own bins, so every
+    # score, amplitude and band is the same as from the padded matrix
+    n_cols = max(a.shape[1] for a in sess)
+    parts, r0 = [], 0
+    for group in _groups(sess):
+        rows = sum(a.shape[0] for a in group)
+        ses = np.zeros((rows, min(n_cols, max(4, *(a.shape[1] for a in group)))))
+        k = 0
+        for a in group:
+            ses[k : k + a.shape[0], : a.shape[1]] = a
+            k += a.shape[0]
+        parts.append(_comb_block(ses, df, f0s, n_h, s, 0.9 * (hi[r0 : r0 + rows] - lo[r0 : r0 + rows])))
+        r0 += rows
+    available = np.concatenate([p[0] for p in parts])
+    score = np.concatenate([p[1] for p in parts])
+    amp = np.concatenate([p[2] for p in parts])
+    ev = {"available": available, "score": score}
     allowed = ev["available"].sum(axis=-1) >= n_h  # every harmonic inside the band
     mod = np.where(allowed, np.where(ev["available"], amp, 0.0).sum(axis=-1) / n_h, 0.0)
     sc = np.where(allowed, ev["score"], 0.0)

@@ -105,3 +105,271 @@ def test_an_empty_cache_dir_turns_the_disk_cache_off(tmp_path, monkeypatch):
     p, _ = _fresh_tables(s)
     assert np.array_equal(p.tau, _direct_pulse(s)[0])
     assert not any(tmp_path.rglob("*.npz"))
+
+
+def _foot_full_scan(level, crossing, core):
+    # diagnostics.events.impacts._foot as it was: the exact error of every hinge, one by one
+    top = core + int(np.argmax(level[core: core + max(1, core - crossing) + 1]))
+    lo = max(0, crossing - 2 * (top - crossing) - 4)
+    seg = level[lo: top + 1]
+    if seg.size < 6:
+        return crossing
+    t = np.arange(seg.size, dtype=float)
+    best, best_k = np.inf, crossing - lo
+    for k in range(1, min(seg.size - 2, top - lo)):
+        flat = seg[:k].mean()
+        tt = t[k:] - t[k]
+        slope = np.dot(tt, seg[k:] - flat) / max(np.dot(tt, tt), 1e-12)
+        sse = float(np.sum((seg[:k] - flat) ** 2) + np.sum((seg[k:] - flat - slope * tt) ** 2))
+        if sse < best:
+            best, best_k = sse, k
+    return lo + best_k
+
+
+def test_entry_foot_is_the_full_scans_choice_including_ties():
+    from diagnostics.events.impacts import _foot
+
+    rng = np.random.default_rng(7)
+    for trial in range(240):
+        n = int(rng.integers(20, 600))
+        x = np.arange(n)
+        h = int(rng.integers(2, n - 5))
+        rise = -30.0 + (x - h) * rng.uniform(0.01, 2.0)
+        if trial % 3 == 0:  # a noisy flat-then-rising dB level
+            lev = np.where(x < h, -30.0, rise) + rng.normal(0.0, rng.uniform(0.01, 3.0), n)
+        elif trial % 3 == 1:  # whole dB steps: many hinges with exactly equal errors
+            lev = np.round(np.where(x < h, -40.0, -40.0 + (x - h) * 0.5))
+        else:  # noise only
+            lev = rng.normal(-20.0, 5.0, n)
+        lev = np.minimum(lev, 0.0)
+        lev[-1] = 0.0
+        core = int(rng.integers(n // 2, n - 1))
+        crossing = int(rng.integers(0, core + 1))
+        assert _foot(lev, crossing, core) == _foot_full_scan(lev, crossing, core), trial
+
+
+def _background_median_full_sort(ses, bg_idx):
+    # diagnostics.faults.harmonic_evidence's median as it was: one padded matrix, fully sorted
+    width = max(r.size for r in bg_idx)
+    idx = np.zeros((len(bg_idx), width), dtype=int)
+    mask = np.zeros((len(bg_idx), width), dtype=bool)
+    for i, r in enumerate(bg_idx):
+        idx[i, : r.size], mask[i, : r.size] = r, True
+    bg = np.sort(np.where(mask, ses[..., idx], np.inf), axis=-1)
+    cnt = mask.sum(axis=-1)
+    lines = np.arange(cnt.size)
+    return 0.5 * (bg[..., lines, (cnt - 1) // 2] + bg[..., lines, cnt // 2])
+
+
+@pytest.mark.parametrize("lead", [(), (7,), (3, 5)])
+def test_background_median_by_partition_is_the_full_sorts(lead, monkeypatch):
+    from diagnostics import faults
+
+    rng = np.random.default_rng(len(lead))
+    for trial in range(40):
+        n_bins = int(rng.integers(20, 400))
+        ses = rng.rayleigh(1.0, (*lead, n_bins))
+        if trial % 2:  # many exact ties
+            ses = np.round(ses, 1)
+        bg_idx = tuple(np.sort(rng.choice(n_bins, int(rng.integers(1, n_bins)), replace=False))
+                       for _ in range(int(rng.integers(1, 9))))
+        ref = _background_median_full_sort(ses, bg_idx)
+        assert np.array_equal(faults._background_median(ses, bg_idx), ref)
+        monkeypatch.setattr(faults, "_MEDIAN_BLOCK", 7)  # blocks of one or a few rows
+        assert np.array_equal(faults._background_median(ses, bg_idx), ref)
+        monkeypatch.undo()
+
+
+def test_comb_line_indices_are_cached_and_read_only():
+    from diagnostics.faults import _comb_lines, harmonic_evidence
+
+    ses = np.random.default_rng(1).rayleigh(1.0, (4, 3000))
+    a = harmonic_evidence(ses, 1.875, [60.5, 91.0], n_harmonics=3, slip_tolerance=0.02)
+    hits = _comb_lines.cache_info().hits
+    b = harmonic_evidence(ses, 1.875, [60.5, 91.0], n_harmonics=3, slip_tolerance=0.02)
+    assert _comb_lines.cache_info().hits == hits + 1
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    widx = _comb_lines.__wrapped__((60.5,), 3, 0.02, 1.875, 1.875, 3000, ())[0]
+    with pytest.raises(ValueError):
+        _comb_lines((60.5,), 3, 0.02, 1.875, 1.875, 3000, ())[0][0, 0] = widx[0, 0] + 1
+
+
+def test_stacked_least_squares_are_lstsq_bit_for_bit():
+    from diagnostics.events.fit import _lstsq_stack
+
+    rng = np.random.default_rng(5)
+    for m, p in [(8, 2), (7, 3), (30, 2), (3, 3)]:
+        a, b = rng.normal(size=(25, m, p)), rng.normal(size=(25, m))
+        a[3, :, -1] = a[3, :, 0]  # a rank-deficient one
+        ref = np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
+        assert np.array_equal(_lstsq_stack(a, b), ref)
+
+
+def _onset_scan_one_by_one(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
+    # diagnostics.events.fit._onset_scan as it was: two lstsq calls per onset
+    shares, heights = np.zeros(len(grid)), np.zeros(len(grid))
+    for i, t in enumerate(grid):
+        m = (n > t - before) & (n < t + after)
+        n_in = int(np.count_nonzero(m))
+        if n_in < 5:
+            continue
+        ym, rel = y[m], n[m] - t
+        base = np.column_stack([np.ones(n_in), rel])
+        full = np.column_stack([base, step(rel)])
+        c0, *_ = np.linalg.lstsq(base, ym, rcond=None)
+        c1, *_ = np.linalg.lstsq(full, ym, rcond=None)
+        r0, r1 = ym - base @ c0, ym - full @ c1
+        if np.sign(c1[2]) == sign:
+            shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
+            heights[i] = abs(c1[2])
+    if not shares.any():
+        return None, 0.0
+    good = shares >= 0.5 * shares.max()
+    tall = heights >= min_height * heights[good].max()
+    padded = np.r_[-1.0, shares, -1.0]
+    local = (shares >= padded[:-2]) & (shares >= padded[2:])
+    peaks = np.flatnonzero(local & tall & (shares >= keep * shares[tall].max()))
+    if peaks.size == 0:
+        peaks = np.flatnonzero(tall)
+    return float(grid[peaks[0]]), float(shares[peaks[0]])
+
+
+def _scan_entry_one_by_one(y, n, pulse, t_b, amp_b, grid, margin):
+    # diagnostics.events.fit._scan_entry as it was: one _pair_rss (lstsq) per onset
+    best = (np.inf, None, 0.0)
+    for t_a in grid:
+        m = (n > t_a - margin) & (n < t_b + margin)
+        d = np.column_stack([pulse(n[m] - t_a), pulse(n[m] - t_b)])
+        coef, *_ = np.linalg.lstsq(d, y[m], rcond=None)
+        res = y[m] - d @ coef
+        r = float(res @ res) / m.sum()
+        if np.sign(coef[0]) == -np.sign(amp_b) and np.sign(coef[1]) == np.sign(amp_b) and r < best[0]:
+            best = (r, float(t_a), float(coef[0]))
+    return best[1], best[2]
+
+
+def test_batched_onset_and_entry_scans_are_the_one_by_one_scans():
+    from diagnostics.events.fit import _onset_scan, _scan_entry
+
+    s = EventSettings()
+    step, pulse = lowpass_step(s), step_pulse(s)
+    rng = np.random.default_rng(11)
+    for trial in range(120):
+        size = int(rng.integers(60, 700))
+        n = np.arange(size, dtype=float)
+        y = rng.normal(size=size).cumsum() * rng.uniform(0.01, 10.0)
+        if trial % 4 == 0:  # coarse values: exact ties between onsets
+            y = np.round(y, 1)
+        lo = rng.uniform(2.0, size - 30.0)
+        grid = np.union1d(np.arange(lo, lo + 16.0, 0.25), np.arange(lo + 10.0, lo + 18.0, 0.25))
+        t_b = lo + 20.0
+        entry = np.arange(t_b - 12.0, t_b - 0.75, 0.125)
+        for sign in (-1.0, 1.0):
+            ref = _onset_scan_one_by_one(y, n, step, grid, sign=sign)
+            assert _onset_scan(y, n, step, grid, sign=sign) == ref
+            assert (_scan_entry(y, n, pulse, t_b, sign, entry, s)
+                    == _scan_entry_one_by_one(y, n, pulse, t_b, sign, entry, s.fit_margin_samples))
+
+
+def test_bootstrap_in_blocks_is_the_bootstrap_in_one_gather(monkeypatch):
+    from diagnostics.events import bootstrap
+
+    rng = np.random.default_rng(2)
+    pulse = step_pulse(EventSettings())
+    n = np.arange(40, 80, dtype=float)
+    windows = 0.05 * rng.normal(size=(57, n.size)) + pulse(n - 55.3) - 0.8 * pulse(n - 61.9)
+    ref = bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3)
+    monkeypatch.setattr(bootstrap, "_GATHER_BLOCK", 3 * 57 * n.size)  # blocks of 3 replicates
+    assert np.array_equal(bootstrap._bootstrap_t_ab(windows, n, pulse, 55.3, 61.9, n_boot=50, rng=3), ref)
+
+
+def _record(n, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 15360.0
+    x = rng.standard_normal(n)
+    for t0 in np.arange(0.003, t[-1], 1 / 75.0):  # bursts ringing at 3.5 kHz, 75 per second
+        tau = np.maximum(t - t0, 0.0)
+        x += 8.0 * np.where(t >= t0, np.exp(-900 * tau) * np.sin(2 * np.pi * 3500 * tau), 0.0)
+    return x
+
+
+def test_filter_bank_in_blocks_of_bands_gives_the_same_selection(monkeypatch):
+    from diagnostics import kurtogram
+
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    x = _record(20000)
+    ref = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+    ref_k = kurtogram.fast_kurtogram(x, 15360.0)
+    monkeypatch.setattr(kurtogram, "BANK_BLOCK", 700)  # a few bands per block, a band per block
+    got = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+    got_k = kurtogram.fast_kurtogram(x, 15360.0)
+    assert got.to_dict() == ref.to_dict() and got_k.to_dict() == ref_k.to_dict()
+
+
+def test_only_long_bands_get_a_fast_envelope_length():
+    from scipy import fft as sfft
+
+    from diagnostics.kurtogram import EXACT_BAND_BINS, _envelope_length
+
+    assert _envelope_length(43691) == 43691  # HIT-SM's 1/3-level bands: exact
+    assert _envelope_length(EXACT_BAND_BINS) == EXACT_BAND_BINS
+    m = 166667  # a prime: the 1/3 level of a 10^6-sample record
+    assert _envelope_length(m) == sfft.next_fast_len(m) and 0 < _envelope_length(m) - m < 1e-3 * m
+
+
+def test_windows_in_blocks_and_pairs_are_the_plain_windows(monkeypatch):
+    from scipy import fft as sfft
+
+    from diagnostics.events import passages
+
+    def plain(y, starts, length, pad=16):  # diagnostics.events.passages._windows as it was
+        i = np.floor(starts).astype(int)
+        frac = starts - i
+        span = length + 2 * pad
+        padded = np.pad(y, (span, span))
+        idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
+        n_fft = sfft.next_fast_len(2 * span, real=True)
+        spec = sfft.rfft(padded[np.clip(idx, 0, padded.size - 1)], n_fft, axis=1)
+        spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
+        return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
+
+    rng = np.random.default_rng(4)
+    y, x = rng.standard_normal(5000), rng.standard_normal(5000)
+    starts = np.sort(rng.uniform(-5.0, 4900.0, 60))
+    a, b = plain(y, starts, 90), plain(x, starts, 90)
+    for block in (passages.WINDOW_BLOCK, 500, 1):
+        monkeypatch.setattr(passages, "WINDOW_BLOCK", block)
+        c, d = passages._windows_of((y, x), starts, 90)
+        assert np.array_equal(a, c) and np.array_equal(b, d) and a.strides == c.strides
+        assert np.array_equal(passages._windows(y, starts, 90), a)
+
+
+@pytest.mark.parametrize("block", [1 << 21, 3000])
+def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch, block):
+    from diagnostics import detection
+
+    calls, real = [], detection._comb_block
+
+    def spy(ses, *rest):
+        calls.append((ses, rest))
+        return real(ses, *rest)
+
+    monkeypatch.setattr(detection, "_comb_block", spy)
+    monkeypatch.setattr(detection, "COMB_BLOCK", block)
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    detection.comb_statistics(_record(30000, seed=3), 15360.0, fault_frequencies_hz=ff)
+    assert (len(calls) > 3) == (block < 1 << 20)
+    # the statistic as it was: every band in one matrix padded to the widest band's SES
+    width = max(b.shape[1] for b, _ in calls)
+    padded = np.zeros((sum(b.shape[0] for b, _ in calls), width))
+    r0 = 0
+    for b, _ in calls:
+        padded[r0:r0 + b.shape[0], :b.shape[1]] = b
+        r0 += b.shape[0]
+    df, f0s, n_h, s, _ = calls[0][1]
+    avail, score, amp = real(padded, df, f0s, n_h, s, np.concatenate([rest[-1] for _, rest in calls]))
+    parts = [real(b, *rest) for b, rest in calls]
+    assert np.array_equal(np.concatenate([p[0] for p in parts]), avail)
+    assert np.array_equal(np.concatenate([p[1] for p in parts]), score)
+    amp_blocks = np.concatenate([p[2] for p in parts])
+    assert np.array_equal(np.where(avail, amp_blocks, 0.0), np.where(avail, amp, 0.0))
