@@ -46,6 +46,8 @@ _LN2 = math.log(2.0)
 #: a fault line that coincides with a shaft harmonic must be this many times more prominent than
 #: the strongest shaft line elsewhere to count as bearing evidence
 _SHAFT_MARGIN = 2.0
+#: The SES a FaultIdentification keeps reaches this multiple of the highest fault frequency.
+SES_KEEP_FAULT_MULTIPLE = 10.0
 
 
 def check_fault_frequencies(fault_frequencies_hz, *, fs: float | None = None) -> dict[str, float]:
@@ -497,8 +499,9 @@ def identify_fault(
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
     spec = sfft.rfft(e2 * win, n=n_fft)
     del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
-    ses = np.abs(spec)
-    del spec
+    # |spec| written over the spectrum's own real parts (element i is read before it is written), so
+    # the magnitude needs no second array of the padded length
+    ses = np.abs(spec, out=spec.real)
     ses *= 2.0 / win.sum()
     df = fs / n_fft
     native_df = fs / n
@@ -509,6 +512,7 @@ def identify_fault(
         )
 
     results = {k: evidence(f) for k, f in ff.items()}
+    n_keep = min(ses.size, math.ceil(SES_KEEP_FAULT_MULTIPLE * max(ff.values()) / df) + 1)
     scores = {k: float(r["score"]) for k, r in results.items()}
     explained: list[str] = []
     shaft_score = None
@@ -586,8 +590,11 @@ def identify_fault(
         "resolution_hz": native_df,
         "n_harmonics": n_h,
         "slip_tolerance": tol,
-        "ses_frequencies_hz": _readonly(np.arange(ses.size) * df),
-        "ses": _readonly(ses),  # no one else holds it: kept as is, not copied
+        # kept for figures and reports up to 10 × the highest fault frequency (they show up to 6.5 ×),
+        # not to fs/2: at 8× padding the whole SES and its frequency axis were 16 bytes × 4 N per
+        # identification pass (1.2 GiB for the two passes of a 10^7-sample record)
+        "ses_frequencies_hz": _readonly(np.arange(n_keep) * df),
+        "ses": _readonly(ses[:n_keep].copy()),
     }
     if scores[best] <= threshold_score:
         log.info(

@@ -173,3 +173,29 @@ def test_validation(kwargs, match):
     args = {"fault_frequencies_hz": {"outer_race": 75.0}, **kwargs}
     with pytest.raises(ParameterError, match=match):
         identify_fault(np.ones(N), FS, **args)
+
+
+def test_kept_ses_is_the_analysed_spectrum_up_to_ten_fault_frequencies():
+    # the identification keeps its SES only as far as figures look (6.5 × the fault frequency shown),
+    # and that part is exactly the zero-padded Hann SES it analysed
+    import scipy.fft as sfft
+
+    from diagnostics.envelope import squared_envelope
+    from diagnostics.faults import SES_KEEP_FAULT_MULTIPLE, identify_fault
+
+    fs, n = 15360.0, 8192
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(3)
+    x = (1 + 0.8 * np.cos(2 * np.pi * 90.0 * t)) * np.sin(2 * np.pi * 4000.0 * t) + 0.1 * rng.normal(size=n)
+    ff = {"outer_race": 90.0, "inner_race": 137.0, "ball": 58.0, "cage": 10.0}
+    fid = identify_fault(x, fs, fault_frequencies_hz=ff)
+    e2 = squared_envelope(x)
+    e2 = e2 - e2.mean()
+    win = np.hanning(n + 2)[1:-1]
+    n_fft = sfft.next_fast_len(8 * n, real=True)
+    full = np.abs(sfft.rfft(e2 * win, n=n_fft)) * (2.0 / win.sum())
+    df = fs / n_fft
+    assert fid.ses_frequencies_hz[-1] >= SES_KEEP_FAULT_MULTIPLE * 137.0 - df
+    assert fid.ses.size < full.size / 5
+    np.testing.assert_allclose(fid.ses, full[: fid.ses.size], rtol=1e-12, atol=1e-12 * full.max())
+    np.testing.assert_allclose(fid.ses_frequencies_hz, np.arange(fid.ses.size) * df)
