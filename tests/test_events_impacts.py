@@ -55,9 +55,11 @@ def passages_record(*, fs=51200.0, f_fault=50.0, t_ab_s=2e-3, n_periods=120, ent
 
 
 def test_interval_from_onset_to_impact():
-    """The interval grows one for one with the true entry-to-exit time; its offset is the exit envelope's
-    lag behind the impact (band filter + smoothing; the same for every size)."""
-    true = np.array([1.5e-3, 3e-3, 5e-3])
+    """The interval grows one for one with the true entry-to-exit time, and with the causal band
+    filter's delay removed from the exit it is the true one within 0.3 ms: what remains is this
+    record's entry burst, whose ringing ("same"-mode convolution) starts before its nominal onset,
+    and the smoothing. (With the zero-phase filter the offset was up to 0.45 ms.)"""
+    true = np.array([2e-3, 3e-3, 5e-3])
     measured = []
     for t_ab_s in true:
         x, _ = passages_record(t_ab_s=t_ab_s, seed=1)
@@ -66,10 +68,26 @@ def test_interval_from_onset_to_impact():
         lo, hi = ev.t_ab_ci_s
         assert lo <= ev.t_ab_s <= hi
         measured.append(ev.t_ab_s)
-    lag = np.asarray(measured) - true
-    assert np.all((lag > 0) & (lag < 0.45e-3))
+    offset = np.asarray(measured) - true
+    assert np.all(np.abs(offset) < 0.3e-3)
     # differences: within 3 samples of the true differences
-    assert np.ptp(lag) < 3 / 51200
+    assert np.ptp(offset) < 3 / 51200
+
+
+def test_causal_band_filter_delay():
+    from diagnostics.events.impacts import _band_lag, _squared_envelope
+
+    fs = 51200.0
+    for band in [(1000.0, 2000.0), (4000.0, 8000.0), (8000.0, 16000.0)]:
+        lag = _band_lag(fs, band, 1e-4)
+        # an impulse's squared envelope peaks a fraction of a millisecond after it, later in narrow
+        # low bands, and never before it (the filter is causal)
+        assert 0 < lag < 2e-3 * fs
+        x = np.zeros(4096)
+        x[1000] = 1.0
+        e = _squared_envelope(x, fs, band)
+        assert np.all(e[:1000] == 0.0)
+    assert _band_lag(fs, (1000.0, 2000.0), 1e-4) > _band_lag(fs, (8000.0, 16000.0), 1e-4)
 
 
 def test_single_event_group_is_not_separable():
@@ -133,11 +151,17 @@ def test_too_few_passages_is_a_signal_error():
 
 
 def test_finite_ball_mapping_reference_values():
-    m = FiniteBallMapping(approach_max_m=10e-6)
+    m = FiniteBallMapping(approach_max_m=10e-6, drop_max_m=100e-6)
     lo, hi = m.offsets_m(3.97e-3)
-    # a = sqrt(r δ0), s = sqrt(2 r δ0) for r = 3.97 mm, δ0 = 10 µm
-    assert lo == pytest.approx(-np.sqrt(3.97e-3 * 10e-6))
-    assert hi == pytest.approx(np.sqrt(2 * 3.97e-3 * 10e-6))
+    # a = sqrt(r δ0) for r = 3.97 mm, δ0 = 10 µm; the trailing edge meets a ball dropped 100 µm
+    # sqrt(2 r h) = 0.891 mm before the edge
+    a = np.sqrt(3.97e-3 * 10e-6)
+    assert lo == pytest.approx(-a)
+    assert hi == pytest.approx(np.sqrt(2 * 3.97e-3 * 100e-6) - a)
+    assert hi + a == pytest.approx(0.8912e-3, rel=1e-3)
+    # the drop is at least the approach: a ball that unloads leaves the load path that far
+    _, hi2 = FiniteBallMapping(approach_max_m=10e-6, drop_max_m=1e-6).offsets_m(3.97e-3)
+    assert hi2 == pytest.approx(np.sqrt(2 * 3.97e-3 * 10e-6) - a)
     phi, (plo, phi_hi) = m.extent_rad(2e-3, (1.9e-3, 2.1e-3), cage_speed_rad_s=50.0, ball_radius_m=3.97e-3,
                                   raceway_diameter_m=0.04698)
     assert plo < phi < phi_hi

@@ -22,6 +22,7 @@ clearest one confirms the interval (independent evidence, not one mode's ringing
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -148,6 +149,7 @@ class BandReading:
     first_core: int = 0     # first sample of the entry group's core (re-read frame)
     exit_pos: int = 0       # exit peak (re-read frame)
     onset_pos: int = 0      # entry foot (re-read frame)
+    lag: int = 0            # the causal filter's delay of the exit peak, samples (:func:`_band_lag`)
     why: str = ""           # why nothing was read (empty when valid)
 
     @property
@@ -156,8 +158,8 @@ class BandReading:
 
     @property
     def interval(self) -> int:
-        """Entry onset → exit impact, samples."""
-        return self.exit_pos - self.onset_pos
+        """Entry onset → exit impact, samples (the exit peak less the band filter's delay)."""
+        return self.exit_pos - self.lag - self.onset_pos
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -220,8 +222,27 @@ def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = No
 
 
 def _squared_envelope(x, fs, band):
+    """Squared envelope of ``x`` in ``band`` through a *causal* band-pass.
+
+    A zero-phase (forward-backward) filter would not shift the exit's peak, but its response reaches
+    ahead of every event, and on the dB scale the entry's foot is read on, that precursor is long: for
+    an impulse 30 dB over the background, 2.1 ms in 1–2 kHz, 1.05 ms in 2–4 kHz, 0.37 ms in 8–16 kHz —
+    a bias of the interval that depends on the band and the dynamic range. The causal response starts
+    at the event; its delay is deterministic and removed from the exit (:func:`_band_lag`).
+    """
     sos = butter_sos(4, band, "bandpass", fs)
-    return np.abs(sps.hilbert(sps.sosfiltfilt(sos, x))) ** 2
+    return np.abs(sps.hilbert(sps.sosfilt(sos, x))) ** 2
+
+
+@functools.lru_cache(maxsize=256)
+def _band_lag(fs, band, smoothing_s) -> int:
+    """Samples from an impulse to the peak of its squared envelope in ``band``, smoothed as the level
+    is (:func:`_level`): the delay the causal filter puts on the exit peak."""
+    n = max(64, round(0.05 * fs))
+    x = np.zeros(n)
+    x[n // 8] = 1.0
+    e = _smooth(_squared_envelope(x, fs, band), max(3, round(smoothing_s * fs)))
+    return int(np.argmax(e)) - n // 8
 
 
 def _smooth(e, n):
@@ -403,7 +424,8 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=(onset_pos + start) % n,
                        exit=(exit_pos + start) % n, n_groups=len(groups), rise_s=rise_s,
                        entry_contrast_db=contrast, start=start, crossing=crossing, first_core=first_core,
-                       exit_pos=exit_pos, onset_pos=onset_pos)
+                       exit_pos=exit_pos, onset_pos=onset_pos,
+                       lag=_band_lag(float(fs), tuple(float(b) for b in band), s.smoothing_s))
 
 
 def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
@@ -413,7 +435,7 @@ def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
     lev = np.roll(_level(avg, fs, s), -r.start)
     w = max(2, int(r.rise_s * fs))
     lo, hi = max(r.exit_pos - w, r.onset_pos + 1), min(r.exit_pos + w + 1, lev.size)
-    return lo + int(np.argmax(lev[lo:hi])) - _foot(lev, r.crossing, r.first_core)
+    return lo + int(np.argmax(lev[lo:hi])) - r.lag - _foot(lev, r.crossing, r.first_core)
 
 
 def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None = None) -> ImpactEvents:
@@ -462,7 +484,7 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     lead = readings[chosen[0]] if chosen else None
     lvl = wins[order[0]].mean(axis=0)
     common = dict(settings_min_dynamic_range_db=s.min_dynamic_range_db, fs=float(fs),
-                  t_s=(np.arange(n) - (lead.exit if lead else pre)) / fs,
+                  t_s=(np.arange(n) - (lead.exit - lead.lag if lead else pre)) / fs,
                   level=lvl / lvl.max() if lvl.max() > 0 else lvl,
                   band_hz=tuple(bands[chosen[0] if chosen else order[0]]), n_passages=int(idx.size),
                   readings=tuple(readings))
@@ -496,7 +518,7 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
         reason = "the bands disagree on the interval"
     elif not confirmed:
         reason = "no spectrally independent band confirms the interval"
-    t_exit = (idx + (lead.exit - pre)) / fs
+    t_exit = (idx + (lead.exit - lead.lag - pre)) / fs
     return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
                         t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason, **common)
 
@@ -512,34 +534,47 @@ class FiniteBallMapping:
 
     * The **entry onset** is the start of de-stressing: the leading edge of the contact patch reaches
       the edge of the spall at x = −a.
-    * Pivoting on the leading edge the ball centre may drop by r − sqrt(r² − x²) ≈ x²/2r, so the ball is
-      unloaded once x ≥ s = sqrt(2·r·δ0); symmetrically it meets the trailing edge again at x = L − s
-      (the **exit impact**) and is fully re-stressed at x ≈ L (``simulator.realistic`` measures the
-      same instants in the 5-DOF model).
-    * The envelope peak of the exit lies between re-contact and full re-stress, so the measured T
-      satisfies L − s ≤ v·T + a ≤ L + a, i.e. L ∈ [v·T − a, v·T + s].
+    * Inside the spall the ball drops by h (its unloading throws it outwards, centrifugal force and
+      gravity keep it going, the spall's floor stops it). The trailing edge meets a ball that has
+      dropped h at x = L − sqrt(2·r·h) (the first **exit impact**); the ball is fully re-stressed at
+      x ≈ L. A ball that barely leaves the load path (h ≈ δ0) re-contacts at L − s, s = sqrt(2·r·δ0);
+      one that reached the floor of a spall of depth d strikes at L − sqrt(2·r·d). ``simulator.realistic``
+      measures these instants in the 5-DOF model; on the HIT-SM rig the exit peak comes ≈ 10 % of T
+      before the trailing edge.
+    * The measured exit peak x_exit lies between the first strike and the full re-stress,
+      L − sqrt(2·r·h) ≤ x_exit ≤ L, and T runs from the onset at x = −a, so v·T = x_exit + a and
+      L − v·T = L − x_exit − a ∈ [−a, sqrt(2·r·h) − a].
 
-    Hence Δφ = ω_c·T + c/R with c ∈ [−a, s] and R = D/2: the estimate takes the middle of that range and
-    its half-range enters the interval as a systematic term, added in quadrature to the statistical one.
-    δ0 is not known on a machine; ``approach_max_m`` bounds it.
+    Hence Δφ = ω_c·T + c/R with c ∈ [−a, sqrt(2·r·h_max) − a] and R = D/2: the estimate takes the middle
+    of that range and its half-range enters the interval as a systematic term, added in quadrature to
+    the statistical one. Neither δ0 nor the drop is known on a machine: ``approach_max_m`` bounds the
+    first and ``drop_max_m`` the second (at least the approach: a ball that unloads drops that far).
 
     Parameters
     ----------
     approach_max_m : float > 0
         Largest elastic approach of the most loaded ball, m (10 µm: a ball bearing of 6205–6307 size at
         a few kN; 1–5 µm at light loads).
+    drop_max_m : float > 0
+        Largest drop of the ball inside the spall when the trailing edge meets it, m: the defect's depth
+        or less (100 µm by default: sqrt(2·r·h) = 0.89 mm for the 6205's ball). A deeper spall whose ball
+        reaches its floor before the trailing edge reads short by up to sqrt(2·r·depth).
     """
 
     approach_max_m: float = 10e-6
+    drop_max_m: float = 100e-6
 
     def __post_init__(self):
-        if not (isinstance(self.approach_max_m, int | float) and 0 < self.approach_max_m < 1e-3):
-            raise ParameterError(f"approach_max_m={self.approach_max_m!r} must lie in (0, 1e-3) m")
+        for name, top in (("approach_max_m", 1e-3), ("drop_max_m", 2e-3)):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and 0 < v < top):
+                raise ParameterError(f"{name}={v!r} must lie in (0, {top:g}) m")
 
     def offsets_m(self, ball_radius_m):
-        """(−a, s): the range of L − v·T, m."""
+        """(lowest, highest) L − v·T, m: (−a, sqrt(2·r·h_max) − a)."""
         a = math.sqrt(ball_radius_m * self.approach_max_m)
-        return -a, math.sqrt(2.0) * a
+        drop = max(self.drop_max_m, self.approach_max_m)
+        return -a, math.sqrt(2.0 * ball_radius_m * drop) - a
 
     def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m):
         """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s."""
