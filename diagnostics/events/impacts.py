@@ -481,20 +481,23 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     order = sorted(range(len(bands)), key=lambda k: -readings[k].dynamic_range_db)
     chosen = [k for k in order if readings[k].valid][: s.n_bands]
     n = pre + post
-    lead = readings[chosen[0]] if chosen else None
-    lvl = wins[order[0]].mean(axis=0)
+    per_band = np.array([readings[k].interval for k in chosen]) / fs
+    t_ab = float(np.median(per_band)) if chosen else None
+    # the band whose interval is the estimate (the median) leads: its exit marks the passages and its
+    # average is the one drawn (the clearest band may have read one group's own rise as the interval)
+    lead_k = chosen[int(np.argmin(np.abs(per_band - t_ab)))] if chosen else order[0]
+    lead = readings[lead_k] if chosen else None
+    lvl = wins[lead_k].mean(axis=0)
     common = dict(settings_min_dynamic_range_db=s.min_dynamic_range_db, fs=float(fs),
                   t_s=(np.arange(n) - (lead.exit - lead.lag if lead else pre)) / fs,
                   level=lvl / lvl.max() if lvl.max() > 0 else lvl,
-                  band_hz=tuple(bands[chosen[0] if chosen else order[0]]), n_passages=int(idx.size),
+                  band_hz=tuple(bands[lead_k]), n_passages=int(idx.size),
                   readings=tuple(readings))
     if lead is None:
         return ImpactEvents(t_ab_s=None, t_ab_ci_s=None, t_entry_s=np.array([]), t_exit_s=idx / fs,
                             detected=False, separable=False,
                             reason=max((r.why for r in readings), key=[r.why for r in readings].count),
                             **common)
-    per_band = np.array([readings[k].interval for k in chosen]) / fs
-    t_ab = float(np.median(per_band))
     rng = np.random.default_rng(s.seed)
     boots = np.empty(s.n_bootstrap)
     for b in range(s.n_bootstrap):
@@ -508,7 +511,7 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
 
     clear_entry = [readings[k].n_groups >= 2 and readings[k].entry_contrast_db >= s.min_entry_contrast_db
                    for k in chosen]
-    lead_band = bands[chosen[0]]
+    lead_band = bands[lead_k]
     confirmed = any(r.valid and (b[0] >= lead_band[1] or b[1] <= lead_band[0]) and close(r.interval / fs)
                     for r, b in zip(readings, bands, strict=True))
     reason = None
