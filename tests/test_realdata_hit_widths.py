@@ -28,7 +28,7 @@ def _diagnose(root, name):
 
 
 def test_or5_or8_extents_within_15_percent_on_at_least_four(real_data_dir):
-    within, confident_wrong = 0, []
+    within, confident_wrong, uncovered = 0, [], []
     for size in (5, 8):
         for rpm in (600, 900, 1200):
             d, r = _diagnose(real_data_dir, f"hit-or{size}-{rpm}")
@@ -40,9 +40,13 @@ def test_or5_or8_extents_within_15_percent_on_at_least_four(real_data_dir):
             lo, hi = d.extent_ci_deg
             if abs(err) > 0.30 and not lo <= r.extent_deg <= hi:
                 confident_wrong.append(r.name)
+            if not lo <= r.extent_deg <= hi:
+                uncovered.append(r.name)
             assert d.width_mm is not None and d.event_method == "impact_envelope"
     assert within >= 4
     assert not confident_wrong
+    # since the envelopes are causal and the mapping allows the ball's drop, every interval holds
+    assert not uncovered
 
 
 @pytest.mark.parametrize("rpm", [600, 900, 1200])
