@@ -43,6 +43,9 @@ def test_or5_or8_extents_within_15_percent_on_at_least_four(real_data_dir):
             if not lo <= r.extent_deg <= hi:
                 uncovered.append(r.name)
             assert d.width_mm is not None and d.event_method == "impact_envelope"
+            # a warning must not say there is no width beside the width (the step template's
+            # second-group warning, when the envelope path sized)
+            assert not any("no width reported" in w for w in d.warnings), d.warnings
     assert within >= 4
     assert not confident_wrong
     # since the envelopes are causal and the mapping allows the ball's drop, every interval holds
