@@ -77,10 +77,6 @@ class DiagnosisConfig:
         return asdict(self)
 
 
-#: The start of the warning the step template's secondary pulse groups raise.
-_SECOND_GROUP = "more than one step group per passage"
-
-
 class DiagnosisPipeline:
     """Sequence the stages on one record; :meth:`run` returns a :class:`Diagnosis`.
 
@@ -189,8 +185,6 @@ class DiagnosisPipeline:
             w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
                                model_floor_samples=c.model_floor_samples, policy=c.verdicts,
                                unreliable=self._clipping(vr, np.r_[ev.t_entry_s, ev.t_exit_s], fs))
-            if ev.secondary_events:
-                warnings.append(f"{_SECOND_GROUP}: two defects? no width reported")
         if w is None or (w.width_m is None and not any(r.code == "clipping" for r in w.reasons)):
             # the step model gives no width: a transfer path may have turned the steps into ringing
             # bursts, whose timing the envelope path measures; it is chosen only when it sizes
@@ -199,12 +193,13 @@ class DiagnosisPipeline:
                 stages["impacts"] = imp
                 if iw.width_m is not None or w is None:
                     w = iw
-                    if iw.width_m is not None and ev is not None and ev.secondary_events:
-                        # the step template's warning said no width would come; the envelope
-                        # path's does, from a reading that has its own second-group checks
-                        warnings = [m for m in warnings if not m.startswith(_SECOND_GROUP)]
-                        warnings.append(f"{_SECOND_GROUP} in the step template's reading: two defects? "
-                                        "the width is the envelope path's")
+        if ev is not None and ev.secondary_events:
+            # said once the path that carries the result is known: the envelope path's width comes
+            # from a reading with its own checks
+            sized_by_envelope = w is not None and w.method == "impact_envelope" and w.width_m is not None
+            warnings.append("more than one step group per passage in the step template's reading: two "
+                            "defects? the width is the envelope path's" if sized_by_envelope else
+                            "more than one step group per passage: two defects? no width reported")
         if w is None:
             verdict = "No width: an outer-race fault, but its entry and exit events could not be found"
             if np.asarray(vr.clipped, bool).any():
