@@ -220,9 +220,12 @@ def judge(events, *, t_ab_s, ci_s, policy: VerdictPolicy, unreliable=()) -> list
                                      f"periods of the inverted {f_res:.0f} Hz resonance"))
     rel = (ci_s[1] - ci_s[0]) / max(t_ab_s, 1e-300)
     if (ci_s[1] - ci_s[0]) > p.max_relative_interval * max(t_ab_s, 1e-300):
-        sep.append(Reason(code="too_uncertain", value=rel, limit=p.max_relative_interval,
-                          detail=f"the interval is {100 * rel:.0f} % of the estimate, limit "
-                                 f"{100 * p.max_relative_interval:.0f} %"))
+        # a non-positive T_AB has no relative interval to speak of: say the span in samples
+        detail = (f"the interval is {100 * rel:.0f} % of the estimate, limit "
+                  f"{100 * p.max_relative_interval:.0f} %" if t_ab_s > 0 else
+                  f"the interval spans {(ci_s[1] - ci_s[0]) * fs:.1f} samples around a T_AB that is "
+                  "not positive")
+        sep.append(Reason(code="too_uncertain", value=rel, limit=p.max_relative_interval, detail=detail))
     share = float(events.inliers.mean())
     if share < p.min_inlier_share:
         model.append(Reason(code="passages_disagree", value=share, limit=p.min_inlier_share,

@@ -155,3 +155,13 @@ def test_no_entry_event_withholds_the_bound_but_only_with_room_before_b():
     # 1.5 samples: the entry window reaches B, the rule is not applied and the bound stands
     w, codes = _codes(short(1.5, 1.0))
     assert "no_entry_event" not in codes and w.verdict_code == "below_resolution" and w.width_bound_m
+
+
+def test_a_non_positive_t_ab_is_told_in_samples_not_as_a_percentage():
+    # MFPT vload_6 read T_AB = -1.5 samples: its "too uncertain" detail printed a 300-digit percentage
+    ev = _ev()
+    fs = ev.fs_hz
+    w, codes = _codes(_with(template_t_ab_s=-1.5 / fs, t_ab_bootstrap_s=np.linspace(-4, 1, 200) / fs))
+    assert "too_uncertain" in codes and w.width_m is None
+    (r,) = [r for r in w.reasons if r.code == "too_uncertain"]
+    assert "not positive" in r.detail and "%" not in r.detail and len(r.detail) < 100
