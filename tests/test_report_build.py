@@ -270,4 +270,7 @@ def test_report_reads_as_words(built):
     assert "section 2, where they belong" not in md
     assert not re.search(r"0\.0000\d{4,}", md)  # times with SI prefixes, not 0.00009440849 s
     summary = md.split("## 1.")[0]
-    assert "widths given for" in summary and "real outer-race recordings" in summary
+    if any(p.is_symlink() for p in built["real"].rglob("*")):
+        assert "widths given for" in summary and "real outer-race recordings" in summary
+    else:  # a machine without the shared recordings: the summary says so, with no numbers
+        assert "widths given for" not in summary and "no numbers rather than made-up ones" in summary
