@@ -25,7 +25,7 @@ from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, DiagnosisStages, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.verdicts import Reason, VerdictPolicy
-from diagnostics.width import estimate_width, estimate_width_from_impacts
+from diagnostics.width import ENVELOPE_METHODS, estimate_width, estimate_width_from_impacts
 from spall_core.errors import ParameterError, SignalError
 
 __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
@@ -196,7 +196,7 @@ class DiagnosisPipeline:
         if ev is not None and ev.secondary_events:
             # said once the path that carries the result is known: the envelope path's width comes
             # from a reading with its own checks
-            sized_by_envelope = w is not None and w.method == "impact_envelope" and w.width_m is not None
+            sized_by_envelope = w is not None and w.method in ENVELOPE_METHODS and w.width_m is not None
             warnings.append("more than one step group per passage in the step template's reading: two "
                             "defects? the width is the envelope path's" if sized_by_envelope else
                             "more than one step group per passage: two defects? no width reported")
@@ -207,13 +207,15 @@ class DiagnosisPipeline:
             return Diagnosis(**common, **empty, verdict=verdict, verdict_code="events_not_found",
                              notes=tuple(notes), warnings=tuple(warnings), stages=DiagnosisStages(**stages))
         stages["width"] = w
-        if w.method == "impact_envelope":
+        if w.method in ENVELOPE_METHODS:
             imp = stages["impacts"]
-            # passages carry located events only when the path found entry and exit
-            passages = () if imp.t_ab_s is None else tuple(
+            # passages carry located events only when the path found entry and exit (the echo's
+            # entries lie one delay before each exit)
+            entries = imp.t_exit_s - w.t_ab_s if w.method == "impact_echo" else imp.t_entry_s
+            passages = () if not math.isfinite(w.t_ab_s) or entries.size != imp.t_exit_s.size else tuple(
                 Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(b - a),
                         jump_entry=float("nan"), jump_exit=float("nan"), inlier=True)
-                for a, b in zip(imp.t_entry_s, imp.t_exit_s, strict=True))
+                for a, b in zip(entries, imp.t_exit_s, strict=True))
         else:
             passages = tuple(
                 Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),
@@ -259,6 +261,10 @@ class DiagnosisPipeline:
             unreliable=self._clipping(vr, np.r_[imp.t_entry_s, imp.t_exit_s], fs))
         if w.width_m is None:
             notes.append(f"envelope event path: {w.verdict[0].lower()}{w.verdict[1:]}")
+        if imp.echo is not None and not imp.echo.accepted:
+            notes.append(f"echo estimator: {imp.echo.reason}")
+        elif w.method == "impact_echo" and imp.reason is not None:
+            notes.append(f"entry-onset reading: {imp.reason}; the echo carries the interval")
         return imp, w
 
 

@@ -113,7 +113,8 @@ class Diagnosis:
     #: the defect's angular extent Δφ about the bearing axis, degrees, and its 95 % interval
     extent_deg: float | None = None
     extent_ci_deg: tuple[float, float] | None = None
-    #: which event path carried T_AB: "step_template" (rig-rate steps) or "impact_envelope"
+    #: which estimator carried T_AB: "step_template" (rig-rate steps), "impact_envelope" (entry onset →
+    #: exit impact in the averaged envelope) or "impact_echo" (the entry's echo in that envelope)
     event_method: str | None = None
     #: where ``shaft_speed_hz`` came from, in words ("given (--rpm)", "X200RPM = 1723 rpm ...")
     shaft_speed_source: str | None = None
@@ -219,6 +220,7 @@ class Diagnosis:
             lo, hi = self.t_ab_ci_s
             caveat = "" if self.resolvable else " — the fit's value, not a measurement (see below)"
             how = {"impact_envelope": ", entry onset to exit impact in the passage-averaged envelope",
+                   "impact_echo": ", the delay of the entry's echo in the passage-averaged envelope",
                    "step_template": ", entry and exit steps"}.get(self.event_method or "", "")
             lines.append(
                 f"  passages: {self.n_passages}; entry-to-exit time T_AB {self.t_ab_s * 1e6:.1f} µs "

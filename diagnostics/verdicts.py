@@ -31,7 +31,8 @@ SEPARATION_CODES = ("below_resolution", "not_separable", "too_noisy", "entry_off
                     "entry_too_weak", "no_entry_event",
                     "resonance_overlap", "too_uncertain")
 #: Reasons that withhold any statement about the width (the model does not hold).
-MODEL_CODES = ("clipping", "passages_disagree", "resonance_dependence", "model_misfit", "second_defect")
+MODEL_CODES = ("clipping", "passages_disagree", "resonance_dependence", "model_misfit", "second_defect",
+               "estimators_disagree")
 VERDICT_CODES = ("width", "below_resolution", "not_separable", "no_width", "no_fault", "not_outer_race",
                  "events_not_found")
 
@@ -266,6 +267,7 @@ PLAIN = {
     "resonance_dependence": "the result depends on whether a resonance is removed first",
     "model_misfit": "the entry and exit events do not match the expected shape",
     "second_defect": "each passage holds other strong steps (a second defect?)",
+    "estimators_disagree": "the entry-onset and echo readings of the interval disagree",
 }
 
 

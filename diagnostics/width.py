@@ -29,7 +29,11 @@ from diagnostics.events.impacts import FiniteBallMapping
 from diagnostics.verdicts import Reason, VerdictPolicy, because, judge, verdict
 from spall_core.bearing import angle_to_width, cage_speed_from_bpfo, get_bearing
 
-__all__ = ["WidthEstimate", "estimate_width", "estimate_width_from_impacts", "reject_outliers"]
+__all__ = ["ENVELOPE_METHODS", "WidthEstimate", "estimate_width", "estimate_width_from_impacts",
+           "reject_outliers"]
+
+#: ``WidthEstimate.method`` of the envelope event path: the entry-onset reading or the echo carried T.
+ENVELOPE_METHODS = ("impact_envelope", "impact_echo")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -152,29 +156,59 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
                                 unreliable: tuple[Reason, ...] = ()) -> WidthEstimate:
     """Width from the envelope event path (:func:`diagnostics.events.impacts.locate_impacts`).
 
-    The entry-onset → exit-impact interval T becomes the angular extent through the finite-ball
-    mapping (:class:`~diagnostics.events.impacts.FiniteBallMapping`: Δφ = ωc·T + c/R, c ∈ [−a, s]),
-    then ``L = D·sin(Δφ/2)``. A width is given only when the path found the entry and the exit
-    separable (``impacts.separable``) and nothing outside it (clipping) withholds it; otherwise the
-    verdict is ``not_separable`` (events found, entry not separable) or ``too_noisy`` (no events above
-    the background), with no bound: an entry hidden in the exit's rise does not bound the width.
+    Two estimators read the same averaged passages: the **onset** reading (entry onset → exit impact,
+    ``impacts.t_ab_s``) and the **echo** (the delay of the entry's echo in the envelope,
+    ``impacts.echo``). Each interval becomes an angular extent through the finite-ball mapping
+    (:class:`~diagnostics.events.impacts.FiniteBallMapping`: Δφ = ωc·T + c/R, c in the range of the
+    reference the interval runs from), then ``L = D·sin(Δφ/2)``.
+
+    * Both accepted: their extent intervals must overlap (else ``estimators_disagree``, no width);
+      the narrower one carries the estimate and the other confirms it.
+    * One accepted: it carries the estimate (``method`` ``impact_envelope`` for the onset reading,
+      ``impact_echo`` for the echo).
+    * Neither: the verdict is ``not_separable`` (events found, entry not separable) or ``too_noisy``
+      (no events above the background), with no bound: an entry hidden in the exit's rise does not
+      bound the width.
+
+    Clipping next to the events (``unreliable``) withholds any width.
     """
     mapping = FiniteBallMapping() if mapping is None else mapping
     g = get_bearing(bearing)
     fs = impacts.fs
     wc = float(cage_speed_from_bpfo(fault_frequency_hz, g))
     n = impacts.t_exit_s.size
-    keep = np.ones(n, bool)
-    t_ab = impacts.t_ab_s if impacts.t_ab_s is not None else float("nan")
-    ci = impacts.t_ab_ci_s if impacts.t_ab_ci_s is not None else (float("nan"), float("nan"))
-    reasons = list(unreliable)
-    if impacts.refusal_code is not None:
-        reasons.insert(0, Reason(code=impacts.refusal_code, value=None, limit=None, detail=impacts.reason))
-    extent, extent_ci = (None, None)
+    geometry = dict(cage_speed_rad_s=wc, ball_radius_m=g.ball_diameter_m / 2,
+                    raceway_diameter_m=g.outer_race_diameter_m)
+    nan2 = (float("nan"), float("nan"))
+    onset = None  # (T, T interval, extent, extent interval)
     if impacts.t_ab_s is not None:
-        extent, extent_ci = mapping.extent_rad(t_ab, ci, cage_speed_rad_s=wc,
-                                               ball_radius_m=g.ball_diameter_m / 2,
-                                               raceway_diameter_m=g.outer_race_diameter_m)
+        ext, ext_ci = mapping.extent_rad(impacts.t_ab_s, impacts.t_ab_ci_s, **geometry)
+        onset = (impacts.t_ab_s, impacts.t_ab_ci_s, ext, ext_ci)
+    echo_ev = getattr(impacts, "echo", None)
+    echo = None
+    if echo_ev is not None and echo_ev.accepted:
+        ext, ext_ci = mapping.extent_rad(echo_ev.t_s, echo_ev.t_ci_s, reference="echo", **geometry)
+        echo = (echo_ev.t_s, echo_ev.t_ci_s, ext, ext_ci)
+    reasons = list(unreliable)
+    carried, method, how = onset, "impact_envelope", "from the entry onset to the exit impact"
+    if impacts.separable and echo is not None:
+        (_, _, _, (lo1, hi1)), (_, _, _, (lo2, hi2)) = onset, echo
+        if lo1 > hi2 or lo2 > hi1:
+            reasons.append(Reason(
+                code="estimators_disagree", value=math.degrees(echo[2] - onset[2]), limit=None,
+                detail=(f"the entry onset reads {math.degrees(onset[2]):.2f}° "
+                        f"({math.degrees(lo1):.2f}–{math.degrees(hi1):.2f}°), the echo "
+                        f"{math.degrees(echo[2]):.2f}° ({math.degrees(lo2):.2f}–{math.degrees(hi2):.2f}°)")))
+        elif hi2 - lo2 < hi1 - lo1:
+            carried, method = echo, "impact_echo"
+            how = "from the echo delay of entry and exit; the onset agrees"
+        else:
+            how += "; the echo agrees"
+    elif echo is not None:
+        carried, method, how = echo, "impact_echo", "from the echo delay of entry and exit"
+    elif impacts.refusal_code is not None:
+        reasons.insert(0, Reason(code=impacts.refusal_code, value=None, limit=None, detail=impacts.reason))
+    t_ab, ci, extent, extent_ci = carried if carried is not None else (float("nan"), nan2, None, None)
     raw = float(angle_to_width(extent, g)) if extent is not None else float("nan")
     resolvable = not reasons
     w = raw if resolvable else None
@@ -183,7 +217,7 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     if resolvable:
         code = "width"
         sentence = (f"width {w * 1e3:.3f} mm (95 % interval {wci[0] * 1e3:.3f}–{wci[1] * 1e3:.3f} mm; "
-                    f"extent {math.degrees(extent):.2f}°, from the entry onset to the exit impact)")
+                    f"extent {math.degrees(extent):.2f}°, {how})")
     elif any(not r.separation for r in reasons):
         code, sentence = "no_width", "No width: " + because(reasons)
     else:
@@ -192,10 +226,10 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     return WidthEstimate(
         t_ab_s=t_ab, t_ab_ci_s=(float(ci[0]), float(ci[1])), t_ab_samples=t_ab * fs, width_m=w,
         width_ci_m=wci, raw_width_m=raw, resolvable=resolvable, min_resolvable_width_m=float("nan"),
-        cage_speed_rad_s=wc, n_used=n, n_rejected=0, inliers=keep, verdict=sentence, verdict_code=code,
-        reasons=tuple(reasons), width_bound_m=None, extent_rad=extent,
+        cage_speed_rad_s=wc, n_used=n, n_rejected=0, inliers=np.ones(n, bool), verdict=sentence,
+        verdict_code=code, reasons=tuple(reasons), width_bound_m=None, extent_rad=extent,
         extent_ci_rad=None if extent_ci is None else (float(extent_ci[0]), float(extent_ci[1])),
-        method="impact_envelope",
+        method=method,
     )
 
 

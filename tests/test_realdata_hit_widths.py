@@ -42,7 +42,7 @@ def test_or5_or8_extents_within_15_percent_on_at_least_four(real_data_dir):
                 confident_wrong.append(r.name)
             if not lo <= r.extent_deg <= hi:
                 uncovered.append(r.name)
-            assert d.width_mm is not None and d.event_method == "impact_envelope"
+            assert d.width_mm is not None and d.event_method in ("impact_envelope", "impact_echo")
             # a warning must not say there is no width beside the width (the step template's
             # second-group warning, when the envelope path sized)
             assert not any("no width reported" in w for w in d.warnings), d.warnings
@@ -73,3 +73,24 @@ def test_json_carries_the_extent(real_data_dir):
     assert j["extent_deg"] == pytest.approx(d.extent_deg)
     assert j["extent_ci_deg"][0] < j["extent_deg"] < j["extent_ci_deg"][1]
     assert j["event_method"] == "impact_envelope" and j["width_mm"] > 0
+
+
+@pytest.mark.parametrize("rpm", [600, 900, 1200])
+def test_or8_echo_is_an_independent_estimate_that_holds_the_extent(real_data_dir, rpm):
+    """The echo estimator alone (no onset threshold): accepted on every 8° file, carried by at least
+    three bands sharing no frequency, and its extent interval — through the finite-ball mapping from
+    the events' effective instants — holds the documented 8°."""
+    import math
+
+    from spall_core.bearing import cage_speed_from_bpfo, get_bearing
+
+    d, r = _diagnose(real_data_dir, f"hit-or8-{rpm}")
+    e = d.stages.impacts.echo
+    assert e.accepted and e.n_disjoint >= 3, e.reason
+    g = get_bearing("6205")
+    wc = float(cage_speed_from_bpfo(d.fault_frequency_hz, g))
+    ext, (lo, hi) = DiagnosisPipeline().config.finite_ball.extent_rad(
+        e.t_s, e.t_ci_s, cage_speed_rad_s=wc, ball_radius_m=g.ball_diameter_m / 2,
+        raceway_diameter_m=g.outer_race_diameter_m, reference="echo")
+    assert math.degrees(lo) <= r.extent_deg <= math.degrees(hi)
+    assert math.degrees(ext) == pytest.approx(r.extent_deg, rel=0.15)

@@ -18,17 +18,22 @@ path is *when* energy arrives. This estimator
 A width is only given when the entry and the exit are *separable*: the entry forms its own event
 group clearly above the background, the bands agree, and a band spectrally disjoint from the
 clearest one confirms the interval (independent evidence, not one mode's ringing).
+
+The same averaged passages also carry a second, independent estimate: the echo of the entry in the
+exit's envelope (:mod:`diagnostics.events.echo`), which needs no onset threshold and does not depend
+on the response's shape (``ImpactEvents.echo``).
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from scipy import signal as sps
 
+from diagnostics.events.echo import EchoEvents, EchoSettings, locate_echo
 from diagnostics.filters import butter_sos
 from spall_core.errors import ParameterError, SignalError
 
@@ -88,6 +93,8 @@ class ImpactSettings:
         Fewest passages averaged.
     seed : int
         Seed of the bootstrap.
+    echo : EchoSettings or None
+        Settings of the echo estimator run on the same averaged passages (None: not run).
     """
 
     min_band_hz: float = 1000.0
@@ -108,6 +115,7 @@ class ImpactSettings:
     max_lag_fraction: float = 0.03
     min_passages: int = 20
     seed: int = 0
+    echo: EchoSettings | None = field(default_factory=EchoSettings)
 
     def __post_init__(self):
         positive = ("min_band_hz", "min_band_fault_multiple", "smoothing_s", "onset_sigma", "onset_min_db",
@@ -128,9 +136,13 @@ class ImpactSettings:
                 raise ParameterError(f"ImpactSettings.{name}={v!r} must be an int >= {lo}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ParameterError(f"ImpactSettings.seed={self.seed!r} must be an int")
+        if self.echo is not None and not isinstance(self.echo, EchoSettings):
+            raise ParameterError(f"ImpactSettings.echo={self.echo!r} must be EchoSettings or None")
 
     def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["echo"] = None if self.echo is None else self.echo.to_dict()
+        return d
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -185,6 +197,8 @@ class ImpactEvents:
     separable: bool
     reason: str | None
     settings_min_dynamic_range_db: float = 20.0
+    #: the echo estimate of the entry → exit delay from the same passages (None: not run)
+    echo: EchoEvents | None = None
 
     @property
     def refusal_code(self) -> str | None:
@@ -492,7 +506,9 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
                   t_s=(np.arange(n) - (lead.exit - lead.lag if lead else pre)) / fs,
                   level=lvl / lvl.max() if lvl.max() > 0 else lvl,
                   band_hz=tuple(bands[lead_k]), n_passages=int(idx.size),
-                  readings=tuple(readings))
+                  readings=tuple(readings),
+                  echo=None if s.echo is None else locate_echo(
+                      wins, fs, bands, period, s.echo, smooth=max(1, round(s.smoothing_s * fs))))
     if lead is None:
         return ImpactEvents(t_ab_s=None, t_ab_ci_s=None, t_entry_s=np.array([]), t_exit_s=idx / fs,
                             detected=False, separable=False,
@@ -553,6 +569,12 @@ class FiniteBallMapping:
     the statistical one. Neither δ0 nor the drop is known on a machine: ``approach_max_m`` bounds the
     first and ``drop_max_m`` the second (at least the approach: a ball that unloads drops that far).
 
+    The **echo delay** (:mod:`diagnostics.events.echo`) runs between the two events' effective instants
+    instead. The entry's is its steepest de-stressing: the approach over the edge falls as
+    δ0 − x²/(2r), the Hertz force K·δ^1.5 falls fastest at x = sqrt(r·δ0), and the ball is free at
+    x = sqrt(2·r·δ0); so the entry instant lies in [−a, sqrt(2·r·δ0)] and the exit's, as above, in
+    [L − sqrt(2·r·h), L]: L − v·τ ∈ [−a, sqrt(2·r·h_max) + sqrt(2·r·δ_max)] (``reference="echo"``).
+
     Parameters
     ----------
     approach_max_m : float > 0
@@ -573,15 +595,23 @@ class FiniteBallMapping:
             if not (isinstance(v, int | float) and 0 < v < top):
                 raise ParameterError(f"{name}={v!r} must lie in (0, {top:g}) m")
 
-    def offsets_m(self, ball_radius_m):
-        """(lowest, highest) L − v·T, m: (−a, sqrt(2·r·h_max) − a)."""
+    def offsets_m(self, ball_radius_m, reference: str = "onset"):
+        """(lowest, highest) L − v·T, m: (−a, sqrt(2·r·h_max) − a) from the entry onset
+        (``reference="onset"``), (−a, sqrt(2·r·h_max) + sqrt(2·r·δ_max)) for the echo delay (``"echo"``)."""
         a = math.sqrt(ball_radius_m * self.approach_max_m)
         drop = max(self.drop_max_m, self.approach_max_m)
-        return -a, math.sqrt(2.0 * ball_radius_m * drop) - a
+        strike = math.sqrt(2.0 * ball_radius_m * drop)
+        if reference == "onset":
+            return -a, strike - a
+        if reference == "echo":
+            return -a, strike + math.sqrt(2.0 * ball_radius_m * self.approach_max_m)
+        raise ParameterError(f"reference={reference!r} must be 'onset' or 'echo'")
 
-    def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m):
-        """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s."""
-        lo_c, hi_c = self.offsets_m(ball_radius_m)
+    def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m,
+                   reference: str = "onset"):
+        """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s
+        (``reference``: what T runs between, see :meth:`offsets_m`)."""
+        lo_c, hi_c = self.offsets_m(ball_radius_m, reference)
         radius = raceway_diameter_m / 2
         mid, half = 0.5 * (lo_c + hi_c) / radius, 0.5 * (hi_c - lo_c) / radius
         phi = cage_speed_rad_s * t_s + mid

@@ -1,0 +1,308 @@
+"""Echo estimator of the entry → exit delay: the cepstrum of the passage-averaged squared envelope.
+
+A passage of a ball through an outer-race spall holds two events, the entry and the exit, that drive
+the same structure. In one band the averaged squared envelope is then close to
+``y(t) = g(t) * (a·δ(t) + b·δ(t − τ))``, with ``g`` the band's response to an event, so
+
+    log|Y(f)| = log|G(f)| + log|b| + log|1 + (a/b)·e^{i2πfτ}|,
+
+whose last term is a ripple of "quefrency" τ on the smooth ``log|G|`` (Bogert, Healy & Tukey 1963;
+Randall, *Vibration-based Condition Monitoring*, Wiley 2011, Sec. 3.6: the cepstrum detects echoes).
+The smooth part is taken off with a low-order polynomial and the cosine transform of the rest peaks
+at τ. Nothing here depends on the response's shape or on where an onset threshold sits, so the
+estimate survives transfer paths that hide the entry's foot; a weak entry (``a ≪ b``) still makes a
+ripple of depth ``a/b``.
+
+The confounder is the **beat**: two modes in one band make the exit's own decay beat, a ripple at the
+beat period ``1/|f1 − f2|`` that belongs to that band's modes. An echo delay is the same in every
+band, so a delay is accepted only where bands that share no frequency agree on it
+(:func:`echo_consensus`); and because the entry comes *before* the exit, the averaged envelope must
+carry energy one delay before each band's exit peak (:func:`entry_contrast_db`) — a beat, which rings
+after the exit, has none there.
+
+The delay runs from the entry's effective instant (the steepest de-stressing) to the exit's (the
+strike on the trailing edge); :meth:`diagnostics.events.FiniteBallMapping.offsets_m` with
+``reference="echo"`` states what that means for the width.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from spall_core.errors import ParameterError
+
+__all__ = ["EchoEvents", "EchoSettings", "band_cepstrum_z", "echo_consensus", "entry_contrast_db",
+           "locate_echo"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class EchoSettings:
+    """Settings of the echo estimator.
+
+    Parameters
+    ----------
+    background_percentile : float in (0, 50)
+        The averaged envelope's background (this percentile) is taken off before the cepstrum, so the
+        gap between passages does not enter the spectrum as a rectangular window.
+    poly_order : int in [1, 8]
+        Order of the polynomial in frequency that removes the smooth ``log|G(f)|``.
+    min_band_periods : float > 0
+        Shortest delay, in periods of the band's width (``1/(f_hi − f_lo)``): below it the ripple
+        is the band edge's own.
+    min_delay_fraction, max_delay_fraction : float in (0, 1)
+        Delays searched, as fractions of the passage period.
+    z_min : float > 0
+        A band supports a delay when its cepstrum there stands this many robust standard deviations
+        above its median over the searched delays.
+    tolerance : float in (0, 0.5)
+        Relative tolerance of two bands' delays.
+    min_disjoint_bands : int >= 2
+        Bands sharing no frequency that must support the delay.
+    min_entry_contrast_db : float > 0
+        The averaged envelope one delay before the exit must clear the background by this much in the
+        supporting bands (the entry is a real event before the exit, not a beat after it).
+    n_bootstrap : int >= 20
+        Passage resamples for the delay's interval.
+    seed : int
+    """
+
+    background_percentile: float = 20.0
+    poly_order: int = 3
+    min_band_periods: float = 3.0
+    min_delay_fraction: float = 0.004
+    max_delay_fraction: float = 0.6
+    z_min: float = 4.0
+    tolerance: float = 0.05
+    min_disjoint_bands: int = 3
+    min_entry_contrast_db: float = 6.0
+    n_bootstrap: int = 100
+    seed: int = 0
+
+    def __post_init__(self):
+        checks = (("background_percentile", 0, 50), ("min_delay_fraction", 0, 1),
+                  ("max_delay_fraction", 0, 1), ("tolerance", 0, 0.5))
+        for name, lo, hi in checks:
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and lo < v < hi):
+                raise ParameterError(f"EchoSettings.{name}={v!r} must lie in ({lo}, {hi})")
+        if self.min_delay_fraction >= self.max_delay_fraction:
+            raise ParameterError(f"EchoSettings.min_delay_fraction={self.min_delay_fraction!r} must be below "
+                                 f"max_delay_fraction={self.max_delay_fraction!r}")
+        for name in ("min_band_periods", "z_min", "min_entry_contrast_db"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"EchoSettings.{name}={v!r} must be a finite number > 0")
+        for name, lo, hi in (("poly_order", 1, 8), ("min_disjoint_bands", 2, 20), ("n_bootstrap", 20, 10**5)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise ParameterError(f"EchoSettings.{name}={v!r} must be an int in [{lo}, {hi}]")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ParameterError(f"EchoSettings.seed={self.seed!r} must be an int")
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class EchoEvents:
+    """Result of :func:`locate_echo`.
+
+    Attributes
+    ----------
+    t_s : float or None
+        The entry → exit delay, s (None: no delay that disjoint bands agree on).
+    t_ci_s : (float, float) or None
+        Its 95 % bootstrap interval over the passages, s (only for an accepted delay).
+    n_disjoint : int
+        Bands sharing no frequency that support it.
+    bands_hz : tuple of (float, float)
+        The supporting bands.
+    entry_contrast_db : float
+        Median over the supporting bands of the level one delay before the exit over the background.
+    accepted : bool
+        The delay passed every test (disjoint support, the entry before the exit).
+    reason : str or None
+        Why it was not accepted.
+    """
+
+    t_s: float | None
+    t_ci_s: tuple | None
+    n_disjoint: int
+    bands_hz: tuple
+    entry_contrast_db: float
+    accepted: bool
+    reason: str | None
+
+
+def band_cepstrum_z(avg, fs, band, period, s: EchoSettings | None = None):
+    """Robust z-score of the echo cepstrum of one band's averaged passage at every delay (samples).
+
+    Parameters
+    ----------
+    avg : (n,) array
+        Passage-averaged squared envelope of the band (one period around the exit).
+    fs : float
+        Sampling rate, Hz.
+    band : (float, float)
+        The band, Hz: its width bounds the envelope's bandwidth, so only ``f < f_hi − f_lo`` is used.
+    period : float
+        Passage period, samples.
+
+    Returns
+    -------
+    (n,) array
+        ``(c(q) − median) / (1.4826·MAD)`` over the searched delays, NaN outside them.
+    """
+    s = EchoSettings() if s is None else s
+    avg = np.asarray(avg, float)
+    n = avg.size
+    y = np.maximum(avg - np.percentile(avg, s.background_percentile), 0.0)
+    z = np.full(n, np.nan)
+    width = band[1] - band[0]
+    lo = max(int(s.min_band_periods * fs / width), int(s.min_delay_fraction * period), 1)
+    hi = min(int(s.max_delay_fraction * period), n)
+    if hi - lo < 8 or not y.any():
+        return z
+    size = 4 * n  # zero-padding: the ripple of a delay near the window length is still resolved
+    mag = np.abs(np.fft.rfft(y, size))
+    mag += 1e-12 * mag.max()
+    f = np.fft.rfftfreq(size, 1.0 / fs)
+    keep = f < width
+    if keep.sum() <= s.poly_order + 2:
+        return z
+    u = f[keep] / width  # scaled: a well-conditioned polynomial fit
+    log_mag = np.log(mag[keep])
+    log_mag -= np.polynomial.polynomial.polyval(u, np.polynomial.polynomial.polyfit(u, log_mag, s.poly_order))
+    ripple = np.zeros(f.size)
+    ripple[keep] = log_mag
+    c = np.fft.irfft(ripple, size)[lo:hi]
+    med = float(np.median(c))
+    mad = 1.4826 * float(np.median(np.abs(c - med)))
+    if mad > 0:
+        z[lo:hi] = (c - med) / mad
+    return z
+
+
+def _disjoint_chain(bands) -> int:
+    """Most bands of ``bands`` that pairwise share no frequency (greedy by upper edge: optimal)."""
+    count, end = 0, -math.inf
+    for lo, hi in sorted(bands, key=lambda b: b[1]):
+        if lo >= end * (1 - 1e-9):
+            count, end = count + 1, hi
+    return count
+
+
+def echo_consensus(bands, zs, s: EchoSettings | None = None):
+    """The delay that most bands sharing no frequency support.
+
+    Parameters
+    ----------
+    bands : sequence of (float, float)
+    zs : sequence of (n,) arrays
+        :func:`band_cepstrum_z` of each band.
+
+    Returns
+    -------
+    (delay, n_disjoint, supporting) : (int or None, int, tuple of int)
+        The delay in samples (the peak of the summed positive z over the bands), how many disjoint
+        bands support it and the indices of all supporting bands; ``(None, 0, ())`` without one.
+    """
+    s = EchoSettings() if s is None else s
+    if not zs:
+        return None, 0, ()
+    total = np.sum([np.maximum(np.nan_to_num(z, nan=0.0), 0.0) for z in zs], axis=0)
+    if not total.any():
+        return None, 0, ()
+    best = (None, 0, ())
+    best_key = (-1, -math.inf)
+    # the strongest few peaks of the summed score: a beat can out-score the echo in one band, not in all
+    for q in np.argsort(total)[::-1][:12]:
+        w = max(2, int(s.tolerance * q))
+        sup = tuple(k for k, z in enumerate(zs)
+                    if np.nanmax(np.r_[z[max(0, q - w): q + w + 1], -np.inf]) >= s.z_min)
+        key = (_disjoint_chain([bands[k] for k in sup]), float(total[q]))
+        if key > best_key:
+            best_key, best = key, (int(q), key[0], sup)
+    return best
+
+
+def entry_contrast_db(avg, delay, s: EchoSettings | None = None, *, smooth: int = 1) -> float:
+    """Level of the averaged envelope one ``delay`` before its exit peak, over its background, dB.
+
+    The exit is the averaged passage's highest point; the level is the mean over ``±smooth``
+    samples around ``exit − delay``; the background is the ``background_percentile`` of the passage.
+    """
+    s = EchoSettings() if s is None else s
+    avg = np.asarray(avg, float)
+    exit_pos = int(np.argmax(avg))
+    at = exit_pos - int(delay)
+    if at - smooth < 0:
+        return -math.inf
+    level = float(np.mean(avg[at - smooth: at + smooth + 1]))
+    bg = float(np.percentile(avg, s.background_percentile))
+    return 10.0 * math.log10(max(level, 1e-300) / max(bg, 1e-300))
+
+
+def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, smooth: int = 1) -> EchoEvents:
+    """Entry → exit delay from the echo in the passages' squared envelopes of several bands.
+
+    Parameters
+    ----------
+    windows : sequence of (n_passages, n) arrays
+        Each band's squared envelope cut around every passage's exit (aligned), as the envelope path
+        cuts them (:func:`diagnostics.events.impacts.locate_impacts`).
+    fs : float
+        Sampling rate, Hz.
+    bands : sequence of (float, float)
+        The bands, Hz.
+    period : float
+        Passage period, samples.
+    smooth : int
+        Half-width, samples, of the level read one delay before the exit.
+
+    Returns
+    -------
+    EchoEvents
+    """
+    s = EchoSettings() if s is None else s
+    avgs = [np.asarray(w, float).mean(axis=0) for w in windows]
+    zs = [band_cepstrum_z(a, fs, b, period, s) for a, b in zip(avgs, bands, strict=True)]
+    delay, n_disjoint, sup = echo_consensus(bands, zs, s)
+    if delay is None:
+        return EchoEvents(t_s=None, t_ci_s=None, n_disjoint=0, bands_hz=(), entry_contrast_db=-math.inf,
+                          accepted=False, reason="no echo in the passages' envelopes")
+    contrast = (float(np.median([entry_contrast_db(avgs[k], delay, s, smooth=smooth) for k in sup]))
+                if sup else -math.inf)
+    reason = None
+    if n_disjoint < s.min_disjoint_bands:
+        reason = (f"the echo at {delay / fs * 1e3:.3g} ms is carried by {n_disjoint} band(s) sharing no "
+                  f"frequency; {s.min_disjoint_bands} needed (a beat of one band's modes is not an echo)")
+    elif contrast < s.min_entry_contrast_db:
+        reason = (f"nothing comes {delay / fs * 1e3:.3g} ms before the exit (the level there is "
+                  f"{contrast:.1f} dB over the background; need {s.min_entry_contrast_db:g} dB): the echo is "
+                  "a beat of the exit's ringing, not an entry")
+    if reason is not None:  # no interval for a delay that is not accepted
+        return EchoEvents(t_s=delay / fs, t_ci_s=None, n_disjoint=n_disjoint,
+                          bands_hz=tuple(tuple(bands[k]) for k in sup), entry_contrast_db=contrast,
+                          accepted=False, reason=reason)
+    # the delay's precision: re-read near the consensus delay in passage resamples of the supporting bands
+    rng = np.random.default_rng(s.seed)
+    n_pass = windows[0].shape[0]
+    w = max(2, int(s.tolerance * delay))
+    boots = np.empty(s.n_bootstrap)
+    for i in range(s.n_bootstrap):
+        pick = rng.integers(0, n_pass, n_pass)
+        total = np.zeros(2 * w + 1)
+        for k in sup:
+            z = band_cepstrum_z(np.asarray(windows[k], float)[pick].mean(axis=0), fs, bands[k], period, s)
+            seg = z[max(0, delay - w): delay + w + 1]
+            total[: seg.size] += np.maximum(np.nan_to_num(seg, nan=0.0), 0.0)
+        boots[i] = max(0, delay - w) + int(np.argmax(total))
+    lo, hi = np.percentile(boots, [2.5, 97.5])
+    lo, hi = min(lo, delay), max(hi, delay)
+    return EchoEvents(t_s=delay / fs, t_ci_s=(float(lo) / fs, float(hi) / fs), n_disjoint=n_disjoint,
+                      bands_hz=tuple(tuple(bands[k]) for k in sup), entry_contrast_db=contrast,
+                      accepted=True, reason=None)

@@ -1,0 +1,182 @@
+"""The echo estimator of the entry → exit delay (cepstrum of the passage-averaged squared envelope)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from diagnostics.events.echo import (
+    EchoSettings,
+    _disjoint_chain,
+    band_cepstrum_z,
+    echo_consensus,
+    locate_echo,
+)
+from diagnostics.events.impacts import FiniteBallMapping, locate_impacts
+from spall_core.errors import ParameterError
+from tests.test_events_impacts import _ringing, passages_record
+
+FS = 51200.0
+
+
+def _two_event_average(n, delay, *, ratio=0.2, decay_s=0.6e-3, at=900, fs=FS):
+    """An averaged squared envelope: background 1, an event of peak ``ratio·P`` at ``at − delay`` and
+    one of peak ``P`` at ``at``, both the same decaying shape."""
+    t = np.arange(n) / fs
+    def event(i):
+        return np.where(np.arange(n) >= i, np.exp(-(t - i / fs) / decay_s), 0.0)
+    return 1.0 + 1e3 * (ratio * event(at - delay) + event(at))
+
+
+@given(delay=st.integers(80, 500), ratio=st.floats(0.05, 0.9))
+@settings(max_examples=30, deadline=None)
+def test_cepstrum_peaks_at_the_delay_of_two_events_of_one_shape(delay, ratio):
+    """Property: y = g(t − τ) + r·g(t) puts the largest cepstral peak at τ (±1 sample) for a weaker
+    entry (r < 1) — the ripple's depth, not its place, depends on r — over the searched delays
+    (from 3 periods of the 2 kHz band width, 77 samples)."""
+    n = 1400
+    z = band_cepstrum_z(_two_event_average(n, delay, ratio=ratio), FS, (2000.0, 4000.0), period=n)
+    assert abs(int(np.nanargmax(z)) - delay) <= 1
+    assert np.nanmax(z) > 4.0
+
+
+def test_cepstrum_searches_only_the_stated_delays():
+    n = 1400
+    z = band_cepstrum_z(_two_event_average(n, 300), FS, (2000.0, 4000.0), period=n)
+    lo = max(int(3.0 * FS / 2000.0), int(0.004 * n))
+    assert np.isnan(z[:lo]).all() and np.isnan(z[int(0.6 * n):]).all()
+    assert np.isfinite(z[lo:int(0.6 * n)]).all()
+    # a passage without events has no cepstrum
+    assert np.isnan(band_cepstrum_z(np.ones(n), FS, (2000.0, 4000.0), period=n)).all()
+
+
+def test_disjoint_chain_counts_bands_that_share_no_frequency():
+    octave = [(1e3, 2e3), (2e3, 4e3), (4e3, 8e3)]
+    half = [(1.41e3, 2.83e3), (2.83e3, 5.66e3)]
+    assert _disjoint_chain(octave) == 3
+    assert _disjoint_chain(octave + half) == 3
+    assert _disjoint_chain([(1e3, 4e3), (2e3, 8e3), (1.41e3, 2.83e3)]) == 1
+    assert _disjoint_chain([]) == 0
+
+
+def test_consensus_prefers_the_delay_disjoint_bands_share_over_one_band_beat():
+    """Three disjoint bands see the echo at 300 samples; one band also beats at 120 samples, more
+    strongly than any echo peak: the consensus is the shared delay."""
+    n = 1400
+    bands = [(1e3, 2e3), (2e3, 4e3), (4e3, 8e3)]
+    zs = [band_cepstrum_z(_two_event_average(n, 300), FS, b, period=n) for b in bands]
+    zs[1] = zs[1].copy()
+    zs[1][118:123] = 50.0
+    delay, n_disjoint, support = echo_consensus(bands, zs)
+    assert abs(delay - 300) <= 1 and n_disjoint == 3 and support == (0, 1, 2)
+    assert echo_consensus([], []) == (None, 0, ())
+
+
+@pytest.mark.parametrize("t_ab_s", [2e-3, 3e-3, 5e-3])
+@pytest.mark.parametrize("snr_db", [10.0, 0.0])
+def test_echo_reads_the_entry_to_exit_delay_of_a_resonance_dominated_record(t_ab_s, snr_db):
+    """Entry burst (its own 8 kHz ringing) and exit impact (6 and 11 kHz modes): the echo delay is the
+    true one within 2 samples, accepted, with an interval that holds it — even at 0 dB."""
+    x, _ = passages_record(t_ab_s=t_ab_s, seed=1, snr_db=snr_db)
+    e = locate_impacts(x, FS, fault_frequency_hz=50.0).echo
+    assert e.accepted, e.reason
+    assert abs(e.t_s - t_ab_s) <= 2 / FS
+    assert e.t_ci_s[0] <= e.t_s <= e.t_ci_s[1]
+    assert e.n_disjoint >= 3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_one_event_is_not_an_echo(seed):
+    x, _ = passages_record(entry=False, seed=seed)
+    e = locate_impacts(x, FS, fault_frequency_hz=50.0).echo
+    assert not e.accepted
+    assert e.t_ci_s is None
+
+
+def _beating_record(seed, *, fs=FS, f_fault=50.0, n_periods=100, snr_db=20.0):
+    """One exit impact per period ringing pairs of close, lightly damped modes: every band's envelope
+    beats (1.3, 1.7 and 2.9 kHz apart: beat periods 0.77, 0.59 and 0.34 ms) and no entry exists."""
+    rng = np.random.default_rng(seed)
+    period = 1.0 / f_fault
+    n = int(n_periods * period * fs)
+    x = np.zeros(n)
+    m = int(6e-3 * fs)
+    t = 0.2 * period
+    while True:
+        t += period * (1 + 0.005 * rng.standard_normal())
+        i = round(t * fs)
+        if i + m >= n:
+            break
+        for f1, f2 in ((2500.0, 3800.0), (5200.0, 6900.0), (10500.0, 13400.0)):
+            x[i: i + m] += _ringing(m, fs, f1, 0.01, rng) + 0.9 * _ringing(m, fs, f2, 0.01, rng)
+    x += rng.standard_normal(n) * math.sqrt(np.mean(x**2) / 10 ** (snr_db / 10))
+    return x
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_beat_of_the_exit_ringing_is_not_an_echo(seed):
+    """The confounder: a single event whose ringing beats. The beat periods differ between bands and
+    nothing comes one beat period before the exit, so no delay is accepted."""
+    e = locate_impacts(_beating_record(seed), FS, fault_frequency_hz=50.0).echo
+    assert not e.accepted, (e.t_s, e.n_disjoint, e.entry_contrast_db)
+
+
+def test_locate_echo_without_events_says_so():
+    rng = np.random.default_rng(3)
+    wins = [rng.exponential(1.0, (40, 1000)) for _ in range(3)]
+    e = locate_echo(wins, FS, [(1e3, 2e3), (2e3, 4e3), (4e3, 8e3)], 1000.0)
+    assert not e.accepted and e.reason
+
+
+def test_echo_mapping_offsets_reference_values():
+    """L − v·τ ∈ [−a, sqrt(2 r h_max) + sqrt(2 r δ_max)] for the 6205's ball (r = 3.97 mm), 10 µm, 100 µm."""
+    m = FiniteBallMapping()
+    r = 3.97e-3
+    lo, hi = m.offsets_m(r, "echo")
+    assert lo == pytest.approx(-math.sqrt(r * 10e-6))                       # −0.1992 mm
+    assert hi == pytest.approx(math.sqrt(2 * r * 100e-6) + math.sqrt(2 * r * 10e-6))
+    assert hi == pytest.approx(1.1729e-3, rel=1e-4)
+    # the onset reference is unchanged
+    assert m.offsets_m(r) == m.offsets_m(r, "onset") == (lo, math.sqrt(2 * r * 100e-6) + lo)
+    with pytest.raises(ParameterError, match="reference"):
+        m.offsets_m(r, "peak")
+
+
+@pytest.mark.parametrize("kw", [dict(z_min=0), dict(tolerance=0.7), dict(min_disjoint_bands=1),
+                                dict(min_delay_fraction=0.7), dict(n_bootstrap=5), dict(seed=1.5),
+                                dict(poly_order=0)])
+def test_settings_are_validated(kw):
+    with pytest.raises(ParameterError):
+        EchoSettings(**kw)
+
+
+def test_width_combines_the_onset_and_echo_readings():
+    """Both accepted and consistent: a width, the other estimator agreeing; inconsistent: no width
+    (``estimators_disagree``); onset refused: the echo carries the width."""
+    import dataclasses
+
+    from diagnostics.width import estimate_width_from_impacts
+
+    x, _ = passages_record(t_ab_s=3e-3, seed=1)
+    ev = locate_impacts(x, FS, fault_frequency_hz=50.0)
+    assert ev.separable and ev.echo.accepted
+    kw = dict(bearing="6205", fault_frequency_hz=50.0)
+    both = estimate_width_from_impacts(ev, **kw)
+    assert both.width_m is not None and "agrees" in both.verdict
+    assert both.method in ("impact_envelope", "impact_echo")
+    far = dataclasses.replace(ev.echo, t_s=1.0e-3, t_ci_s=(0.99e-3, 1.01e-3))
+    split = estimate_width_from_impacts(dataclasses.replace(ev, echo=far), **kw)
+    assert split.width_m is None and split.verdict_code == "no_width"
+    assert [r.code for r in split.reasons] == ["estimators_disagree"]
+    alone = estimate_width_from_impacts(dataclasses.replace(ev, separable=False, reason="test"), **kw)
+    assert alone.method == "impact_echo" and alone.width_m is not None
+    assert alone.t_ab_s == ev.echo.t_s
+    lo, hi = alone.width_ci_m
+    assert lo < alone.width_m < hi
+    neither = estimate_width_from_impacts(
+        dataclasses.replace(ev, separable=False, reason="test", echo=None), **kw)
+    assert neither.width_m is None and neither.verdict_code == "not_separable"
