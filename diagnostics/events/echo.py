@@ -142,8 +142,9 @@ def band_cepstrum_z(avg, fs, band, period, s: EchoSettings | None = None):
 
     Parameters
     ----------
-    avg : (n,) array
-        Passage-averaged squared envelope of the band (one period around the exit).
+    avg : (n,) or (m, n) array
+        Passage-averaged squared envelope of the band (one period around the exit); rows are
+        evaluated independently (the bootstrap's resampled averages at once).
     fs : float
         Sampling rate, Hz.
     band : (float, float)
@@ -153,46 +154,58 @@ def band_cepstrum_z(avg, fs, band, period, s: EchoSettings | None = None):
 
     Returns
     -------
-    (n,) array
-        ``(c(q) − median) / (1.4826·MAD)`` over the searched delays, NaN outside them.
+    array of the shape of ``avg``
+        ``(c(q) − median) / (1.4826·MAD)`` over the searched delays, NaN outside them (and on rows
+        without events).
     """
     s = EchoSettings() if s is None else s
     avg = np.asarray(avg, float)
-    n = avg.size
-    y = np.maximum(avg - np.percentile(avg, s.background_percentile), 0.0)
-    z = np.full(n, np.nan)
+    rows = np.atleast_2d(avg)
+    n = rows.shape[-1]
+    y = np.maximum(rows - np.percentile(rows, s.background_percentile, axis=-1, keepdims=True), 0.0)
+    z = np.full(rows.shape, np.nan)
     width = band[1] - band[0]
     lo = max(int(s.min_band_periods * fs / width), int(s.min_delay_fraction * period), 1)
     hi = min(int(s.max_delay_fraction * period), n)
-    if hi - lo < 8 or not y.any():
-        return z
     size = 4 * n  # zero-padding: the ripple of a delay near the window length is still resolved
-    mag = np.abs(np.fft.rfft(y, size))
-    mag += 1e-12 * mag.max()
     f = np.fft.rfftfreq(size, 1.0 / fs)
     keep = f < width
-    if keep.sum() <= s.poly_order + 2:
-        return z
-    u = f[keep] / width  # scaled: a well-conditioned polynomial fit
-    log_mag = np.log(mag[keep])
-    log_mag -= np.polynomial.polynomial.polyval(u, np.polynomial.polynomial.polyfit(u, log_mag, s.poly_order))
-    ripple = np.zeros(f.size)
-    ripple[keep] = log_mag
-    c = np.fft.irfft(ripple, size)[lo:hi]
-    med = float(np.median(c))
-    mad = 1.4826 * float(np.median(np.abs(c - med)))
-    if mad > 0:
-        z[lo:hi] = (c - med) / mad
-    return z
+    live = y.any(axis=-1)
+    if hi - lo < 8 or keep.sum() <= s.poly_order + 2 or not live.any():
+        return z.reshape(avg.shape)
+    mag = np.abs(np.fft.rfft(y[live], size, axis=-1)[:, keep])
+    mag += 1e-12 * mag.max(axis=-1, keepdims=True)
+    log_mag = np.log(mag)
+    # the smooth log|G| of each row: one least-squares polynomial in the scaled frequency (well
+    # conditioned), the same design for every row
+    design = np.vander(f[keep] / width, s.poly_order + 1, increasing=True)
+    ripple = np.zeros((log_mag.shape[0], f.size))
+    ripple[:, keep] = log_mag - (log_mag @ np.linalg.pinv(design).T) @ design.T
+    c = np.fft.irfft(ripple, size, axis=-1)[:, lo:hi]
+    med = np.median(c, axis=-1, keepdims=True)
+    mad = 1.4826 * np.median(np.abs(c - med), axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zz = np.where(mad > 0, (c - med) / mad, np.nan)
+    block = z[live]
+    block[:, lo:hi] = zz
+    z[live] = block
+    return z.reshape(avg.shape)
+
+
+def _chain(bands) -> list[int]:
+    """Indices of the most bands of ``bands`` that pairwise share no frequency (greedy by upper edge:
+    optimal for intervals)."""
+    chosen, end = [], -math.inf
+    for k in sorted(range(len(bands)), key=lambda k: bands[k][1]):
+        if bands[k][0] >= end * (1 - 1e-9):
+            chosen.append(k)
+            end = bands[k][1]
+    return chosen
 
 
 def _disjoint_chain(bands) -> int:
-    """Most bands of ``bands`` that pairwise share no frequency (greedy by upper edge: optimal)."""
-    count, end = 0, -math.inf
-    for lo, hi in sorted(bands, key=lambda b: b[1]):
-        if lo >= end * (1 - 1e-9):
-            count, end = count + 1, hi
-    return count
+    """How many bands of ``bands`` at most pairwise share no frequency."""
+    return len(_chain(bands))
 
 
 def echo_consensus(bands, zs, s: EchoSettings | None = None):
@@ -288,19 +301,19 @@ def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, sm
         return EchoEvents(t_s=delay / fs, t_ci_s=None, n_disjoint=n_disjoint,
                           bands_hz=tuple(tuple(bands[k]) for k in sup), entry_contrast_db=contrast,
                           accepted=False, reason=reason)
-    # the delay's precision: re-read near the consensus delay in passage resamples of the supporting bands
+    # the delay's precision: re-read near the consensus delay in passage resamples of the disjoint bands
     rng = np.random.default_rng(s.seed)
     n_pass = windows[0].shape[0]
     w = max(2, int(s.tolerance * delay))
-    boots = np.empty(s.n_bootstrap)
-    for i in range(s.n_bootstrap):
-        pick = rng.integers(0, n_pass, n_pass)
-        total = np.zeros(2 * w + 1)
-        for k in sup:
-            z = band_cepstrum_z(np.asarray(windows[k], float)[pick].mean(axis=0), fs, bands[k], period, s)
-            seg = z[max(0, delay - w): delay + w + 1]
-            total[: seg.size] += np.maximum(np.nan_to_num(seg, nan=0.0), 0.0)
-        boots[i] = max(0, delay - w) + int(np.argmax(total))
+    # every resample's average at once: passage counts times the windows
+    counts = np.stack([np.bincount(rng.integers(0, n_pass, n_pass), minlength=n_pass)
+                       for _ in range(s.n_bootstrap)]) / n_pass
+    first = max(0, delay - w)
+    total = 0.0
+    for k in (sup[i] for i in _chain([bands[k] for k in sup])):  # the independent bands carry it
+        z = band_cepstrum_z(counts @ np.asarray(windows[k], float), fs, bands[k], period, s)
+        total = total + np.maximum(np.nan_to_num(z[:, first: delay + w + 1], nan=0.0), 0.0)
+    boots = first + np.argmax(total, axis=-1)
     lo, hi = np.percentile(boots, [2.5, 97.5])
     lo, hi = min(lo, delay), max(hi, delay)
     return EchoEvents(t_s=delay / fs, t_ci_s=(float(lo) / fs, float(hi) / fs), n_disjoint=n_disjoint,
