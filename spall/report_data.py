@@ -336,11 +336,13 @@ def _hit_blocks(sec: Section, folder: Path, res: dict, *, real_data_dir, dpi: in
 
 
 def averaged_passage_of(events) -> dict | None:
-    """The averaged passage an event stage offers, as ``{t_s, level, t_entry_s, t_exit_s}``, or None.
+    """The averaged passage an event stage offers, as ``{t_s, level, t_entry_s, t_exit_s,
+    t_echo_entry_s}``, or None.
 
     The contract: the events stage has an attribute ``averaged_passage`` (an object or a mapping)
     with ``t_s`` and ``level`` (1-D arrays of the same length: the passage's averaged level against
-    time, s) and ``t_entry_s`` / ``t_exit_s`` (located A and B on that time axis, or None).
+    time, s) and ``t_entry_s`` / ``t_exit_s`` (located A and B on that time axis, or None), and
+    optionally ``t_echo_entry_s`` (the echo estimator's entry, or None).
     """
     ap = getattr(events, "averaged_passage", None)
     if ap is None:
@@ -352,7 +354,8 @@ def averaged_passage_of(events) -> dict | None:
     t, level = get("t_s"), get("level")
     if t is None or level is None:
         return None
-    return {"t_s": t, "level": level, "t_entry_s": get("t_entry_s"), "t_exit_s": get("t_exit_s")}
+    return {"t_s": t, "level": level, "t_entry_s": get("t_entry_s"), "t_exit_s": get("t_exit_s"),
+            "t_echo_entry_s": get("t_echo_entry_s")}
 
 
 def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi: int) -> None:
@@ -399,8 +402,10 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
         ax.set_axis_off()
     for i, (ax, (e, ap)) in enumerate(zip(axes, panels, strict=False)):
         plot_averaged_passage(ax, ap["t_s"], ap["level"], t_entry_s=ap["t_entry_s"], t_exit_s=ap["t_exit_s"],
+                              t_echo_entry_s=ap.get("t_echo_entry_s"),
                               t_documented_s=_documented_t_ab_s(e), title=e["file"].split("/")[-1],
                               legend=i == 0)
     figure(sec, folder, "hit_sm_passages.png", fig,
-           "HIT-SM outer-race files: the averaged passage with the located entry A and exit B, and the "
+           "HIT-SM outer-race files: the averaged passage with the located entry A and exit B, the echo "
+           "estimator's entry one echo delay before B (dashed, where the echo is accepted), and the "
            "entry-to-exit time the documented extent implies (shaded, from A).", dpi=dpi)

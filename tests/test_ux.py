@@ -116,6 +116,12 @@ def test_plot_averaged_passage_marks_a_b_and_the_documented_extent():
     assert ax.get_xlabel() == "time in the passage (ms)"
     with pytest.raises(ValueError, match="same length"):
         plot_averaged_passage(ax, t, level[:-1], t_entry_s=None, t_exit_s=None)
+    # the echo estimator's entry, dashed, one echo delay before B
+    ax = Figure().subplots()
+    plot_averaged_passage(ax, t, level, t_entry_s=0.5e-3, t_exit_s=3.0e-3, t_echo_entry_s=0.62e-3)
+    dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    assert len(dashed) == 1 and dashed[0].get_xdata()[0] == pytest.approx(0.62)
+    assert any("echo entry 0.620 ms" in s.get_text() for s in ax.get_legend().get_texts())
 
 
 # -- the summary -----------------------------------------------------------------------------------

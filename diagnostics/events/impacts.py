@@ -213,10 +213,12 @@ class ImpactEvents:
     @property
     def averaged_passage(self) -> dict:
         """The averaged passage with the located events on its time axis (0 at the exit impact), for
-        figures: ``{t_s, level, t_entry_s, t_exit_s}``."""
+        figures: ``{t_s, level, t_entry_s, t_exit_s, t_echo_entry_s}`` (the last: one accepted echo
+        delay before the exit, else None)."""
         located = self.t_ab_s is not None
+        echo = self.echo is not None and self.echo.accepted
         return {"t_s": self.t_s, "level": self.level, "t_entry_s": -self.t_ab_s if located else None,
-                "t_exit_s": 0.0 if located else None}
+                "t_exit_s": 0.0 if located else None, "t_echo_entry_s": -self.echo.t_s if echo else None}
 
 
 def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = None):

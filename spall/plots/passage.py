@@ -12,8 +12,8 @@ from spall.plots import palette
 __all__ = ["plot_averaged_passage"]
 
 
-def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s=None, title: str = "",
-                          level_label: str = "averaged level (a.u.)", legend: bool = True):
+def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s=None, t_echo_entry_s=None,
+                          title: str = "", level_label: str = "averaged level (a.u.)", legend: bool = True):
     """Draw an averaged passage on ``ax``, with A, B and the documented entry-to-exit time.
 
     A real spall shows as a weak entry event followed by a strong exit impact; averaging the
@@ -31,6 +31,8 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
     t_documented_s : float, optional
         Entry-to-exit time implied by the documented defect size, s (drawn from A, or from the
         start of the axis when A is not located).
+    t_echo_entry_s : float, optional
+        The echo estimator's entry: one echo delay before B (dashed; None: no accepted echo).
     title : str
     level_label : str
         Y-axis label (the level's units).
@@ -52,6 +54,9 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
         ax.axvline(t_entry_s * ms, color=palette.A, lw=1.6, label=f"A (entry) {t_entry_s * ms:.3f} ms")
     if t_exit_s is not None and math.isfinite(t_exit_s):
         ax.axvline(t_exit_s * ms, color=palette.B, lw=1.6, label=f"B (exit) {t_exit_s * ms:.3f} ms")
+    if t_echo_entry_s is not None and math.isfinite(t_echo_entry_s):
+        ax.axvline(t_echo_entry_s * ms, color=palette.A, lw=1.2, ls="--",
+                   label=f"echo entry {t_echo_entry_s * ms:.3f} ms")
     if len(located) == 2:
         top = float(np.nanmax(y))
         ax.annotate("", xy=(t_exit_s * ms, top), xytext=(t_entry_s * ms, top),
