@@ -184,6 +184,7 @@ class DiagnosisPipeline:
             notes += list(ev.notes)
             w = estimate_width(ev, bearing=vr.bearing, fault_frequency_hz=ev.fault_frequency_hz,
                                model_floor_samples=c.model_floor_samples, policy=c.verdicts,
+                               finite_ball=c.finite_ball,
                                unreliable=self._clipping(vr, np.r_[ev.t_entry_s, ev.t_exit_s], fs))
         if w is None or (w.width_m is None and not any(r.code == "clipping" for r in w.reasons)):
             # the step model gives no width: a transfer path may have turned the steps into ringing

@@ -28,7 +28,7 @@ __all__ = ["MODEL_CODES", "SEPARATION_CODES", "VERDICT_CODES", "Reason", "Verdic
 
 #: Reasons that leave a resolution statement possible (the record does not separate A and B).
 SEPARATION_CODES = ("below_resolution", "not_separable", "too_noisy", "entry_off_onset", "exit_not_larger",
-                    "entry_too_weak", "no_entry_event",
+                    "entry_too_weak", "no_entry_event", "ball_resolution",
                     "resonance_overlap", "too_uncertain")
 #: Reasons that withhold any statement about the width (the model does not hold).
 MODEL_CODES = ("clipping", "passages_disagree", "resonance_dependence", "model_misfit", "second_defect",
@@ -260,6 +260,7 @@ PLAIN = {
     "exit_not_larger": "the exit step is not larger than the entry step, as it should be",
     "entry_too_weak": "the entry step is far weaker than the ball's unloading can be",
     "no_entry_event": "nothing happens where the entry was fitted: the passage shows one event, not two",
+    "ball_resolution": "entry and exit lie closer than a ball of this size can separate them",
     "resonance_overlap": "entry and exit overlap in the ringing of a resonance",
     "too_uncertain": "the width would be too uncertain",
     "clipping": "the record is clipped next to the events",

@@ -80,6 +80,7 @@ def estimate_width(
     model_floor_relative: float = 0.002,
     policy: VerdictPolicy | None = None,
     unreliable: tuple[Reason, ...] = (),
+    finite_ball: FiniteBallMapping | None = None,
 ) -> WidthEstimate:
     """Combine the passages of an :class:`~diagnostics.events.EventAnalysis` into a width.
 
@@ -101,6 +102,12 @@ def estimate_width(
     unreliable : tuple of Reason
         Reasons from outside the event fit why its timing cannot be trusted (code ``clipping``: clipping
         next to the events). Any of them withholds the width *and* any bound on it.
+    finite_ball : FiniteBallMapping, optional
+        When given, a reading narrower than the ball can separate
+        (:meth:`~diagnostics.events.impacts.FiniteBallMapping.separable_width_m`) gets no width and no
+        bound (``ball_resolution``): on a real machine two steps that close are not the spall's entry
+        and exit (measured: every step-template width of 690 records of the realistic simulation was
+        such a reading, 0.12–0.16 mm for spalls of 0.35–0.99 mm).
     """
     policy = VerdictPolicy() if policy is None else policy
     g = get_bearing(bearing)
@@ -124,6 +131,13 @@ def estimate_width(
     min_width = width(policy.min_samples / fs)
     t_samples = t_ab * fs
     reasons = judge(events, t_ab_s=t_ab, ci_s=ci, policy=policy, unreliable=unreliable)
+    if finite_ball is not None and t_samples >= policy.min_samples:
+        floor_m = finite_ball.separable_width_m(g.ball_diameter_m / 2)
+        if raw_width < floor_m:
+            reasons.append(Reason(code="ball_resolution", value=raw_width, limit=floor_m, detail=(
+                f"the steps read {raw_width * 1e3:.2f} mm apart; a {g.ball_diameter_m * 1e3:.2f} mm ball "
+                f"de-stresses and re-stresses over {floor_m * 500:.2f} mm at each edge, so entry and exit "
+                f"steps exist only beyond {floor_m * 1e3:.2f} mm")))
     resolvable = not reasons
     w, wci = (raw_width, (width(ci[0]), width(ci[1]))) if resolvable else (None, None)
     code, sentence, bound = verdict(reasons, t_samples=t_samples, evidence_b=events.evidence_b, width_m=w,

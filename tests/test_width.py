@@ -98,3 +98,28 @@ def test_unreliable_timing_withholds_everything():
     assert w.verdict_code == "no_width" and w.reasons == (clip,)
     assert w.to_dict()["reasons"] == [{"code": "clipping", "value": 0.05, "limit": None}]
     assert w.width_m is None and w.width_bound_m is None and not w.resolvable
+
+
+def test_a_reading_narrower_than_the_ball_separates_gets_no_width_and_no_bound():
+    """FiniteBallMapping.separable_width_m = 2·sqrt(2·r·δ_max): 0.564 mm for the 6205's 7.94 mm ball,
+    0.748 mm for the 6307's 14 mm one. At 15,360 Hz and 1500 rpm the 6-sample floor (0.83 mm) is above
+    it; at 51.2 kHz a reading of 0.25 ms (12.8 samples, 0.53 mm) is above the sample floor but below
+    what the ball separates: no width, no bound."""
+    from diagnostics.events.impacts import FiniteBallMapping
+
+    m = FiniteBallMapping()
+    assert m.separable_width_m(7.94e-3 / 2) == pytest.approx(2 * (2 * 3.97e-3 * 10e-6) ** 0.5)
+    assert m.separable_width_m(7.94e-3 / 2) == pytest.approx(0.5636e-3, rel=1e-3)
+    g = get_bearing("6307")
+    assert m.separable_width_m(g.ball_diameter_m / 2) == pytest.approx(0.7483e-3, rel=1e-3)
+    _, ev = _events_2mm()
+    short = dataclasses.replace(ev, fs_hz=51200.0, template_t_ab_s=0.25e-3,
+                                t_ab_bootstrap_s=np.full(200, 0.25e-3))
+    plain = _estimate(short)
+    assert plain.width_m is not None  # the step model alone would size it
+    w = _estimate(short, finite_ball=m)
+    assert w.width_m is None and w.width_bound_m is None and w.verdict_code == "not_separable"
+    assert [r.code for r in w.reasons] == ["ball_resolution"]
+    assert w.reasons[0].limit == pytest.approx(0.7483e-3, rel=1e-3)
+    # the 2 mm reading is untouched
+    assert _estimate(ev, finite_ball=m).width_m == pytest.approx(_estimate(ev).width_m)

@@ -609,6 +609,17 @@ class FiniteBallMapping:
             return -a, strike + math.sqrt(2.0 * ball_radius_m * self.approach_max_m)
         raise ParameterError(f"reference={reference!r} must be 'onset' or 'echo'")
 
+    def separable_width_m(self, ball_radius_m):
+        """Shortest spall whose entry and exit a ball of this radius makes as two events, m.
+
+        The ball de-stresses over the first ``s = sqrt(2·r·δ_max)`` of the spall (until the edge's
+        drop x²/(2r) exceeds its approach δ0) and re-stresses over the last ``s``: below ``2·s`` the
+        two ramps overlap and no entry and exit steps exist to time (0.56 mm for the 6205's ball,
+        0.75 mm for the 6307's at δ_max = 10 µm). A step reading shorter than that is not a spall's
+        entry and exit.
+        """
+        return 2.0 * math.sqrt(2.0 * ball_radius_m * self.approach_max_m)
+
     def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m,
                    reference: str = "onset"):
         """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s
