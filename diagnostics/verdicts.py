@@ -129,6 +129,17 @@ class VerdictPolicy:
         A resolution bound ``L < X`` is stated only when T_AB is below ``bound_max_factor·min_samples``
         and the exit is clear; otherwise "not separable" without a bound. 1: "below resolution" only
         below the floor itself (a 1 mm spall refused for another reason is not "below resolution").
+    bound_floor_factor : float
+        The bound X is at least the width of ``bound_floor_factor·min_samples``: near the floor a
+        spall still reads as one event now and then (``datasets/benchmark.toml``: spalls of 6.0,
+        7.2 and 7.8 samples were bounded by the 6-sample width in 8, 1 and 1 of 36 records; none from
+        9 samples), so a bound at the floor itself missed them; 1.5 (9 samples) holds them.
+    bound_min_exit_evidence : float
+        A bound needs an exit this clear (evidence): a spall's entry step is at least a quarter of its
+        exit step (exit/entry ratios 1.4–5.8 measured, see ``max_exit_to_entry``), so an exit of 8
+        means a separate entry would have cleared its own threshold (``min_evidence[0]`` = 2); below
+        it the spall may be large and hidden (a 3.5 mm spall at −5 dB, exit evidence 7.8, had been
+        told "L < 0.83 mm").
     """
 
     min_samples: float = 6.0
@@ -149,6 +160,8 @@ class VerdictPolicy:
     dependence_clear_margin: float = 0.05
     max_fit_residual: float = 0.03
     bound_max_factor: float = 1.0
+    bound_floor_factor: float = 1.5
+    bound_min_exit_evidence: float = 8.0
 
     def __post_init__(self):
         try:
@@ -289,7 +302,8 @@ def verdict(reasons, *, t_samples, evidence_b, width_m, width_ci_m, min_width_m,
                          f"{width_ci_m[1] * 1e3:.3f} mm)", None)
     if any(not r.separation for r in reasons):
         return "no_width", "No width: " + because(reasons), None
-    if (t_samples < policy.bound_max_factor * policy.min_samples and evidence_b >= policy.min_evidence[1]
+    if (t_samples < policy.bound_max_factor * policy.min_samples
+            and evidence_b >= policy.bound_min_exit_evidence
             and not any(r.code == "no_entry_event" for r in reasons)):
         # a clear exit and an interval of at most a few samples: the spall is narrower than this
         return ("below_resolution", f"below resolution: the spall is narrower than {bound_m * 1e3:.2f} mm "

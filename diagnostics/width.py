@@ -107,7 +107,9 @@ def estimate_width(
         (:meth:`~diagnostics.events.impacts.FiniteBallMapping.separable_width_m`) gets no width and no
         bound (``ball_resolution``): on a real machine two steps that close are not the spall's entry
         and exit (measured: every step-template width of 690 records of the realistic simulation was
-        such a reading, 0.12–0.16 mm for spalls of 0.35–0.99 mm).
+        such a reading, 0.12–0.16 mm for spalls of 0.35–0.99 mm); and the smallest resolvable width, so
+        any "below resolution" bound, is at least that width (on the realistic simulation's
+        sub-resolution spalls, bounds from the sample floor alone held the truth in 7 of 12).
     """
     policy = VerdictPolicy() if policy is None else policy
     g = get_bearing(bearing)
@@ -128,11 +130,13 @@ def estimate_width(
         return float(angle_to_width(wc * min(max(t, 0.0), math.pi / wc), g))
 
     raw_width = width(t_ab)
-    min_width = width(policy.min_samples / fs)
+    # what this record resolves: the sample floor, and no less than what the ball separates (a
+    # "below resolution" bound beneath that would not hold on a real machine)
+    floor_m = 0.0 if finite_ball is None else finite_ball.separable_width_m(g.ball_diameter_m / 2)
+    min_width = max(width(policy.min_samples / fs), floor_m)
     t_samples = t_ab * fs
     reasons = judge(events, t_ab_s=t_ab, ci_s=ci, policy=policy, unreliable=unreliable)
     if finite_ball is not None and t_samples >= policy.min_samples:
-        floor_m = finite_ball.separable_width_m(g.ball_diameter_m / 2)
         if raw_width < floor_m:
             reasons.append(Reason(code="ball_resolution", value=raw_width, limit=floor_m, detail=(
                 f"the steps read {raw_width * 1e3:.2f} mm apart; a {g.ball_diameter_m * 1e3:.2f} mm ball "
@@ -140,9 +144,9 @@ def estimate_width(
                 f"steps exist only beyond {floor_m * 1e3:.2f} mm")))
     resolvable = not reasons
     w, wci = (raw_width, (width(ci[0]), width(ci[1]))) if resolvable else (None, None)
+    bound = max(min_width, width(policy.bound_floor_factor * policy.min_samples / fs), width(ci[1]))
     code, sentence, bound = verdict(reasons, t_samples=t_samples, evidence_b=events.evidence_b, width_m=w,
-                                    width_ci_m=wci, min_width_m=min_width,
-                                    bound_m=max(min_width, width(ci[1])), policy=policy)
+                                    width_ci_m=wci, min_width_m=min_width, bound_m=bound, policy=policy)
     return WidthEstimate(
         t_ab_s=t_ab,
         t_ab_ci_s=(float(ci[0]), float(ci[1])),

@@ -72,7 +72,13 @@ def test_short_interval_with_a_clear_exit_gives_an_upper_bound():
     assert not w.resolvable and w.width_m is None
     assert w.verdict_code == "below_resolution"
     assert "below_resolution" in {r.code for r in w.reasons}
-    assert w.width_bound_m == pytest.approx(w.min_resolvable_width_m, rel=0.05)
+    # the bound is the width of 1.5 × the 6-sample floor (near the floor a spall still reads as one
+    # event now and then), and at least the floor
+    assert w.width_bound_m == pytest.approx(1.5 * w.min_resolvable_width_m, rel=0.02)
+    assert w.width_bound_m > w.min_resolvable_width_m
+    # a bound needs a clear exit: evidence 8 (a quarter-size entry would clear its own threshold)
+    dim = _estimate(dataclasses.replace(short, evidence_b=7.0))
+    assert dim.width_bound_m is None and dim.verdict_code == "not_separable"
 
 
 @pytest.mark.parametrize(
