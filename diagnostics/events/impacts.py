@@ -28,6 +28,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy import signal as sps
+from scipy.special import ndtri
 
 from diagnostics.filters import butter_sos
 from spall_core.errors import ParameterError, SignalError
@@ -61,13 +62,22 @@ class ImpactSettings:
     onset_sigma, onset_min_db : float > 0
         The entry group clears the background by ``max(onset_sigma·σ, onset_min_db)`` dB, σ the
         robust spread of the background level.
-    major_prominence_db : float > 0
-        An event group is a peak standing out by this much above the valleys on both sides.
+    separation_alpha : float in (0, 0.5)
+        False-positive probability, per band, of the two-event test (:func:`_event_groups`): the chance
+        that the sampling spread of the passage average alone makes an entry group stand above the
+        background and a valley between it and the exit, with the search over the passage's positions
+        accounted for (Bonferroni over its independent cells).
+    min_valley_db : float > 0
+        A valley separates two event groups only when it also dips this far below the lower of them
+        (3 dB: the half-power resolution criterion; a shallower dip is a ripple of one group's ringing,
+        however well the average pins it down).
     min_dynamic_range_db : float > 0
         A band is read only when its averaged passage peaks this far above its background (20 dB:
         the OR files of HIT-SM MFS show 30–36 dB, noise-dominated records under 20).
-    min_entry_contrast_db : float > 0
-        The entry group's peak above the background for the entry to count as clearly present.
+    min_confirm_dynamic_range_db : float > 0
+        A band below ``min_dynamic_range_db`` but this far above its background (10 dB) is read too,
+        only to confirm the interval from a spectrally disjoint region: its reading must pass the
+        two-event test and agree with the estimate, which a band of noise does by chance only.
     min_quiet_fraction : float in (0, 1)
         Share of the period that must be background (between passages).
     max_background_spread_db : float > 0
@@ -96,9 +106,10 @@ class ImpactSettings:
     smoothing_s: float = 1e-4
     onset_sigma: float = 6.0
     onset_min_db: float = 3.0
-    major_prominence_db: float = 10.0
+    separation_alpha: float = 0.01
+    min_valley_db: float = 3.0
     min_dynamic_range_db: float = 20.0
-    min_entry_contrast_db: float = 15.0
+    min_confirm_dynamic_range_db: float = 10.0
     min_quiet_fraction: float = 0.2
     max_background_spread_db: float = 10.0
     entry_fraction: float = 0.7
@@ -111,14 +122,15 @@ class ImpactSettings:
 
     def __post_init__(self):
         positive = ("min_band_hz", "min_band_fault_multiple", "smoothing_s", "onset_sigma", "onset_min_db",
-                    "major_prominence_db", "min_dynamic_range_db", "min_entry_contrast_db",
-                    "agree_tolerance", "max_background_spread_db")
+                    "min_valley_db", "min_dynamic_range_db",
+                    "min_confirm_dynamic_range_db", "agree_tolerance", "max_background_spread_db")
         for name in positive:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"ImpactSettings.{name}={v!r} must be a finite number > 0")
-        for name, lo, hi in (("max_band_fraction", 0, 0.5), ("min_quiet_fraction", 0, 1),
-                             ("entry_fraction", 0.5, 1), ("max_lag_fraction", 0, 0.2)):
+        for name, lo, hi in (("max_band_fraction", 0, 0.5), ("separation_alpha", 0, 0.5),
+                             ("min_quiet_fraction", 0, 1), ("entry_fraction", 0.5, 1),
+                             ("max_lag_fraction", 0, 0.2)):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and lo < v < hi):
                 raise ParameterError(f"ImpactSettings.{name}={v!r} must lie in ({lo}, {hi})")
@@ -143,10 +155,15 @@ class BandReading:
     exit: int | None
     n_groups: int = 0
     rise_s: float = 0.0
-    entry_contrast_db: float = 0.0
+    entry_contrast_db: float = 0.0   # the entry group's top over the background, dB (0: not separated)
+    entry_z: float = 0.0    # ... in standard errors of the difference (:func:`_level_se`)
+    valley_db: float = 0.0  # depth of the valley between entry and exit below the lower of them, dB
+    valley_z: float = 0.0   # ... in standard errors
+    separation_z: float = 0.0  # the test's threshold in standard errors (:func:`_separation_z`)
+    separated: bool = False    # entry and exit are two event groups (the two-event test passed)
     start: int = 0          # the window re-read from here (start of the quiet gap)
     crossing: int = 0       # where the entry group clears the background (re-read frame)
-    first_core: int = 0     # first sample of the entry group's core (re-read frame)
+    first_core: int = 0     # the entry group's first maximum (re-read frame)
     exit_pos: int = 0       # exit peak (re-read frame)
     onset_pos: int = 0      # entry foot (re-read frame)
     lag: int = 0            # the causal filter's delay of the exit peak, samples (:func:`_band_lag`)
@@ -370,12 +387,102 @@ def _rise_rate(level, peak):
     return (level[peak] - level[k]) / max(peak - k, 1)
 
 
-def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
-    """Entry onset and exit impact in one band's averaged passage."""
+def _level_se(w, fs, s: ImpactSettings):
+    """Standard error of the averaged passage's dB level (:func:`_level`), per sample, dB.
+
+    The average of N passages' smoothed squared envelopes has the spread of the passages around it
+    over sqrt(N) (central limit over passages: noise, and the events' own variation from passage to
+    passage); the delta method carries it to the dB scale: se_dB = (10/ln 10)·sd/(mean·sqrt(N)).
+    Smoothing is linear, so smoothing each passage first gives the spread of the smoothed average.
+    """
+    n = max(3, round(s.smoothing_s * fs))
+    k = np.hanning(n + 2)[1:-1]
+    sm = sps.oaconvolve(w, (k / k.sum())[None, :], mode="same", axes=1)
+    mean = np.maximum(sm.mean(axis=0), 1e-300)
+    return (10 / math.log(10)) * sm.std(axis=0, ddof=1) / (mean * math.sqrt(w.shape[0]))
+
+
+def _separation_z(n, fs, band, s: ImpactSettings) -> float:
+    """One-sided normal quantile of the two-event test at ``separation_alpha`` per band.
+
+    The level of an averaged passage is correlated over ~max(1/B, smoothing) (the band's response
+    time and the smoothing), so a passage of ``n`` samples holds m ≈ n / that many independent cells;
+    the entry's peak and the valley are each searched over them: Bonferroni, α/2 for each of the
+    two tests, over m cells.
+    """
+    cell = max(fs / (band[1] - band[0]), s.smoothing_s * fs, 1.0)
+    m = max(n / cell, 1.0)
+    return float(ndtri(1.0 - s.separation_alpha / (2.0 * m)))
+
+
+def _event_groups(lev, se, floor, z, min_valley_db, settle):
+    """Event groups of an averaged passage (dB level ``lev``, its standard error ``se``), in order.
+
+    Local maxima above ``floor`` (already significant over the background) are merged from the left
+    into groups; a new group starts where the level between the current group's top and the next
+    maximum dips below the lower of the two by at least ``min_valley_db`` and by ``z`` standard errors
+    of that difference (the valley is real, not the sampling spread of the average, and deeper than
+    a ripple). Returns ``[(first_peak, top, valley_db, valley_z), ...]``, the first group's valley
+    values 0.
+    """
+    # groups start once the level has settled at the background (``settle`` samples in a row at or
+    # below ``floor``): before that, the window holds the decay of the previous passage
+    settled = np.flatnonzero(np.convolve((lev <= floor).astype(float), np.ones(settle), "valid") >= settle)
+    first_quiet = int(settled[0]) + settle - 1 if settled.size else 0
+    peaks = sps.find_peaks(np.r_[lev, -np.inf])[0]
+    peaks = peaks[(peaks > first_quiet) & (lev[peaks] > floor[peaks])]
+    groups = []
+    for p in peaks:
+        p = int(p)
+        if not groups:
+            groups.append([p, p, 0.0, 0.0])
+            continue
+        top = groups[-1][1]
+        v = top + int(np.argmin(lev[top: p + 1]))
+        side = top if lev[top] <= lev[p] else p
+        dip = float(lev[side] - lev[v])
+        dz = dip / max(math.hypot(se[side], se[v]), 1e-12)
+        if dip >= min_valley_db and dz >= z:
+            groups.append([p, p, dip, dz])
+        elif lev[p] > lev[top]:
+            groups[-1][1] = p
+    return [tuple(g) for g in groups]
+
+
+def _exit_and_entry(lev, core, groups):
+    """(index of the exit group, index of the entry group or None) among the event ``groups``.
+
+    The exit impact is the group that rises most abruptly among those that reach the passage's core
+    (half its dynamic range) and are at least as strong as the first group: the entry builds up over
+    the ball's de-stressing and is the weaker event, beats of the ringing after the exit swell slowly,
+    the impact does not. The entry is the first group. Without such a later group the passage holds
+    one event (its most abrupt group is the exit) and no entry separate from it.
+    """
+    def rate(k):
+        return _rise_rate(lev, groups[k][1])
+
+    later = [k for k in range(1, len(groups))
+             if lev[groups[k][1]] >= lev[groups[0][1]] and core[groups[k][1]]]
+    if not later:
+        return max(range(len(groups)), key=rate), None
+    return max(later, key=rate), 0
+
+
+def _read_band(avg, fs, band, s: ImpactSettings, se_db) -> BandReading:
+    """Entry onset and exit impact in one band's averaged passage.
+
+    ``se_db`` is the standard error of the passage's dB level (:func:`_level_se`). The entry is the
+    first event group after the quiet gap and the exit the most abrupt later group at least as strong
+    as the entry (the impact outweighs the de-stressing, and a ripple of the entry's own ringing is
+    weaker than the entry); the reading is *separated* only when the entry group stands above the
+    background and a valley parts it from the exit, both beyond the sampling spread of the average at
+    ``separation_alpha`` (:func:`_event_groups`).
+    """
     level = _level(avg, fs, s)
     n = level.size
     bg = float(np.percentile(level, _BACKGROUND_PERCENTILE))
-    quiet = level[level <= np.percentile(level, _QUIET_PERCENTILE)]
+    quiet_mask = level <= np.percentile(level, _QUIET_PERCENTILE)
+    quiet = level[quiet_mask]
     sigma = 1.4826 * float(np.median(np.abs(quiet - np.median(quiet))))
     thr = bg + max(s.onset_sigma * sigma, s.onset_min_db)
     dyn = float(level.max() - bg)
@@ -384,7 +491,7 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
         return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=None, exit=None, rise_s=rise_s,
                            why=why)
 
-    if dyn < s.min_dynamic_range_db:
+    if dyn < min(s.min_dynamic_range_db, s.min_confirm_dynamic_range_db):
         return none(f"no band shows passage events {s.min_dynamic_range_db:g} dB above the background")
     if (level <= thr).mean() < s.min_quiet_fraction:
         return none("the passages leave no quiet gap between them")
@@ -394,6 +501,7 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     runs = np.flatnonzero(np.diff(np.r_[0, (~core).astype(int), 0]) != 0).reshape(-1, 2)
     start = int(runs[int(np.argmax(runs[:, 1] - runs[:, 0])), 0])
     lev = np.roll(level, -start)
+    se = np.roll(np.asarray(se_db, float), -start)
     core = np.roll(core, -start)
     first_core = int(np.argmax(core))
     # the entry is found as a departure from a flat background; where the ringing of one passage
@@ -402,30 +510,74 @@ def _read_band(avg, fs, band, s: ImpactSettings) -> BandReading:
     gap_level = lev[: max(first_core // 2, 2)]
     if np.percentile(gap_level, 90) - np.percentile(gap_level, 10) > s.max_background_spread_db:
         return none("the ringing of each passage decays into the next: no flat background to rise from")
-    # entry: walk back from the first core while the level stays significantly above the background
-    # (dips shorter than two smoothing lengths do not end the group), then take the foot of the rise
+    z = _separation_z(n, fs, band, s)
+    se_bg = float(np.median(se[np.roll(quiet_mask, -start)]))
+    # a group's maxima clear the onset threshold and the background by z standard errors
+    floor = np.maximum(thr, bg + z * np.hypot(se, se_bg))
     gap = max(2, round(2 * s.smoothing_s * fs))
-    crossing = k = first_core
+    groups = _event_groups(lev, se, floor, z, s.min_valley_db, gap)
+    # groups before the first that reaches the passage's core (half its dynamic range) are the
+    # background's own structure (the tail of the previous passage, other sources), not the ball's
+    # entry: the entry is an event of the passage, as the exit is
+    k0 = next((i for i, g in enumerate(groups) if core[g[1]]), len(groups))
+    groups = groups[k0:] or [(first_core, first_core, 0.0, 0.0)]
+    k_exit, k_entry = _exit_and_entry(lev, core, groups)
+    separated = k_entry is not None
+    entry_first, entry_top = groups[k_entry if separated else k_exit][:2]
+    exit_pos = groups[k_exit][1]
+    # entry: walk back from the entry group's first maximum while the level stays significantly above
+    # the background (dips shorter than two smoothing lengths do not end the group), then take the
+    # foot of the rise
+    crossing = k = entry_first
     while k > 0:
         k -= 1
         if lev[k] > thr:
             crossing = k
         elif crossing - k > gap:
             break
-    onset_pos = _foot(lev, crossing, first_core)
-    peaks, _ = sps.find_peaks(np.r_[-np.inf, lev, -np.inf], prominence=s.major_prominence_db)
-    groups = [int(p) for p in peaks - 1 if core[p - 1] and p - 1 >= onset_pos] or [int(np.argmax(lev))]
-    # the exit impact is the group that rises most abruptly: the entry builds up over the ball's
-    # de-stressing, beats of the ringing after the exit swell slowly, the impact does not
-    exit_pos = max(groups, key=lambda p: _rise_rate(lev, p))
+    onset_pos = _foot(lev, crossing, entry_first)
     if exit_pos <= onset_pos:
         return none("the entry onset is not before the exit")
-    contrast = float(lev[groups[0]] - bg) if groups[0] < exit_pos else 0.0
+    contrast = float(lev[entry_top] - bg) if separated else 0.0
+    # the valley that parts entry and exit: the weakest boundary between them
+    between = groups[k_entry + 1: k_exit + 1] if separated else []
+    valley_db = min((g[2] for g in between), default=0.0)
+    valley_z = min((g[3] for g in between), default=0.0)
     return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=(onset_pos + start) % n,
                        exit=(exit_pos + start) % n, n_groups=len(groups), rise_s=rise_s,
-                       entry_contrast_db=contrast, start=start, crossing=crossing, first_core=first_core,
+                       entry_contrast_db=contrast,
+                       entry_z=float((lev[entry_top] - bg) / max(math.hypot(se[entry_top], se_bg), 1e-12)),
+                       valley_db=valley_db, valley_z=valley_z, separation_z=z, separated=separated,
+                       start=start, crossing=crossing, first_core=entry_first,
                        exit_pos=exit_pos, onset_pos=onset_pos,
                        lag=_band_lag(float(fs), tuple(float(b) for b in band), s.smoothing_s))
+
+
+def _disjoint(b1, b2) -> bool:
+    return b1[0] >= b2[1] or b1[1] <= b2[0]
+
+
+def _confirmed_bands(readings, bands, strong, order, s: ImpactSettings) -> list:
+    """The bands that carry the estimate when spectrally independent bands confirm an interval.
+
+    Every band whose reading passed the two-event test proposes its interval; an interval is
+    confirmed when two spectrally disjoint bands read it (within ``agree_tolerance``). Of the
+    confirmed intervals the longest is the entry-to-exit one: the ball's de-stressing at the entry
+    precedes every strike of the exit, and high bands that miss the slow de-stressing read the
+    interval between two strikes of the exit instead. Returns the strong bands (at most
+    ``n_bands``, clearest first) that read it, or [] when no interval is confirmed.
+    """
+    two = [k for k, r in enumerate(readings) if r.valid and r.separated and r.interval > 0]
+    best = None
+    for k in two:
+        if not strong[k]:
+            continue
+        v = readings[k].interval
+        members = [j for j in two if abs(readings[j].interval / v - 1) <= s.agree_tolerance]
+        if any(_disjoint(bands[i], bands[j]) for i in members for j in members if i < j) and (
+                best is None or v > best[0]):
+            best = (v, members)
+    return [] if best is None else [k for k in order if k in best[1] and strong[k]][: s.n_bands]
 
 
 def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
@@ -477,9 +629,13 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     if idx.size < s.min_passages:
         raise SignalError(f"{idx.size} passages fit in the record; the envelope path needs {s.min_passages}")
     wins = [_windows(_squared_envelope(x, fs, b), idx, pre, post) for b in bands]
-    readings = [_read_band(w.mean(axis=0), fs, b, s) for w, b in zip(wins, bands, strict=True)]
+    readings = [_read_band(w.mean(axis=0), fs, b, s, _level_se(w, fs, s))
+                for w, b in zip(wins, bands, strict=True)]
     order = sorted(range(len(bands)), key=lambda k: -readings[k].dynamic_range_db)
-    chosen = [k for k in order if readings[k].valid][: s.n_bands]
+    # the estimate comes from bands whose events stand clearly out; weaker bands only confirm
+    strong = [r.valid and r.dynamic_range_db >= s.min_dynamic_range_db for r in readings]
+    chosen = (_confirmed_bands(readings, bands, strong, order, s)
+              or [k for k in order if strong[k]][: s.n_bands])
     n = pre + post
     per_band = np.array([readings[k].interval for k in chosen]) / fs
     t_ab = float(np.median(per_band)) if chosen else None
@@ -494,9 +650,11 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
                   band_hz=tuple(bands[lead_k]), n_passages=int(idx.size),
                   readings=tuple(readings))
     if lead is None:
+        whys = [r.why or f"no band shows passage events {s.min_dynamic_range_db:g} dB above the background"
+                for r in readings]
         return ImpactEvents(t_ab_s=None, t_ab_ci_s=None, t_entry_s=np.array([]), t_exit_s=idx / fs,
                             detected=False, separable=False,
-                            reason=max((r.why for r in readings), key=[r.why for r in readings].count),
+                            reason=max(whys, key=whys.count),
                             **common)
     rng = np.random.default_rng(s.seed)
     boots = np.empty(s.n_bootstrap)
@@ -509,15 +667,17 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     def close(v):
         return t_ab > 0 and abs(v / t_ab - 1) <= s.agree_tolerance
 
-    clear_entry = [readings[k].n_groups >= 2 and readings[k].entry_contrast_db >= s.min_entry_contrast_db
-                   for k in chosen]
-    lead_band = bands[lead_k]
-    confirmed = any(r.valid and (b[0] >= lead_band[1] or b[1] <= lead_band[0]) and close(r.interval / fs)
-                    for r, b in zip(readings, bands, strict=True))
+    clear_entry = [readings[k].separated for k in chosen]
+    # independent evidence: two spectrally disjoint bands read the interval (one mode's ringing, or
+    # a beat of it, shows in the bands that hold that mode only)
+    agreeing = [b for r, b in zip(readings, bands, strict=True)
+                if r.valid and r.separated and close(r.interval / fs)]
+    confirmed = any(b1[0] >= b2[1] or b1[1] <= b2[0]
+                    for i, b1 in enumerate(agreeing) for b2 in agreeing[i + 1:])
     reason = None
     if sum(clear_entry) * 2 <= len(chosen):
         reason = "the entry does not stand out as an event group of its own"
-    elif sum(close(v) for v in per_band) < 2:
+    elif len(agreeing) < 2:
         reason = "the bands disagree on the interval"
     elif not confirmed:
         reason = "no spectrally independent band confirms the interval"
