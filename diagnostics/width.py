@@ -155,7 +155,8 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     The entry-onset → exit-impact interval T becomes the angular extent through the finite-ball
     mapping (:class:`~diagnostics.events.impacts.FiniteBallMapping`: Δφ = ωc·T + c/R, c ∈ [−a, s]),
     then ``L = D·sin(Δφ/2)``. A width is given only when the path found the entry and the exit
-    separable (``impacts.separable``) and nothing outside it (clipping) withholds it; otherwise the
+    separable (``impacts.separable``), the extent is shorter than the ball (``model_misfit`` beyond:
+    the mapping's model) and nothing outside it (clipping) withholds it; otherwise the
     verdict is ``not_separable`` (events found, entry not separable) or ``too_noisy`` (no events above
     the background), with no bound: an entry hidden in the exit's rise does not bound the width.
     """
@@ -174,8 +175,17 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     if impacts.t_ab_s is not None:
         extent, extent_ci = mapping.extent_rad(t_ab, ci, cage_speed_rad_s=wc,
                                                ball_radius_m=g.ball_diameter_m / 2,
-                                               raceway_diameter_m=g.outer_race_diameter_m)
+                                               raceway_diameter_m=g.outer_race_diameter_m,
+                                               exit_rise_s=impacts.exit_rise_s)
     raw = float(angle_to_width(extent, g)) if extent is not None else float("nan")
+    if not reasons and raw > g.ball_diameter_m:
+        # the finite-ball mapping holds for a spall shorter than the ball (the ball bridges a longer
+        # one and rolls on its floor): two events this far apart are of another origin (the balls'
+        # entry into and exit from the load zone, two defects)
+        reasons.append(Reason(code="model_misfit", value=raw, limit=g.ball_diameter_m,
+                              detail=f"the entry-to-exit interval spans {raw * 1e3:.2f} mm, more than the "
+                                     f"ball's diameter {g.ball_diameter_m * 1e3:.2f} mm: outside the "
+                                     f"finite-ball model"))
     resolvable = not reasons
     w = raw if resolvable else None
     wci = ((float(angle_to_width(extent_ci[0], g)), float(angle_to_width(extent_ci[1], g)))

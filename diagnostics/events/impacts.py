@@ -107,7 +107,7 @@ class ImpactSettings:
     onset_sigma: float = 6.0
     onset_min_db: float = 3.0
     separation_alpha: float = 0.01
-    min_valley_db: float = 3.0
+    min_valley_db: float = 6.0
     min_dynamic_range_db: float = 20.0
     min_confirm_dynamic_range_db: float = 10.0
     min_quiet_fraction: float = 0.2
@@ -161,6 +161,7 @@ class BandReading:
     valley_z: float = 0.0   # ... in standard errors
     separation_z: float = 0.0  # the test's threshold in standard errors (:func:`_separation_z`)
     separated: bool = False    # entry and exit are two event groups (the two-event test passed)
+    exit_rise: int = 0      # samples from the foot of the exit's rise to its peak
     start: int = 0          # the window re-read from here (start of the quiet gap)
     crossing: int = 0       # where the entry group clears the background (re-read frame)
     first_core: int = 0     # the entry group's first maximum (re-read frame)
@@ -202,6 +203,7 @@ class ImpactEvents:
     separable: bool
     reason: str | None
     settings_min_dynamic_range_db: float = 20.0
+    exit_rise_s: float = 0.0    # the exit's rise, foot to peak, s (median over the bands that carry T)
 
     @property
     def refusal_code(self) -> str | None:
@@ -379,12 +381,18 @@ def _foot_candidates(seg, k_end):
     return ks[sse <= sse.min() + margin]
 
 
-def _rise_rate(level, peak):
-    """dB per sample from the valley before ``peak`` (or 20 dB below it) up to the peak."""
+def _rise_start(level, peak):
+    """(dB, samples) of the rise from the valley before ``peak`` (or 20 dB below it) up to the peak."""
     k = peak
     while k > 0 and level[k - 1] <= level[k] and level[peak] - level[k - 1] < 20.0:
         k -= 1
-    return (level[peak] - level[k]) / max(peak - k, 1)
+    return float(level[peak] - level[k]), peak - k
+
+
+def _rise_rate(level, peak):
+    """dB per sample from the valley before ``peak`` (or 20 dB below it) up to the peak."""
+    db, n = _rise_start(level, peak)
+    return db / max(n, 1)
 
 
 def _level_se(w, fs, s: ImpactSettings):
@@ -523,18 +531,20 @@ def _read_band(avg, fs, band, s: ImpactSettings, se_db) -> BandReading:
     groups = groups[k0:] or [(first_core, first_core, 0.0, 0.0)]
     k_exit, k_entry = _exit_and_entry(lev, core, groups)
     separated = k_entry is not None
-    entry_first, entry_top = groups[k_entry if separated else k_exit][:2]
+    entry_top = groups[k_entry if separated else k_exit][1]
     exit_pos = groups[k_exit][1]
-    # entry: walk back from the entry group's first maximum while the level stays significantly above
-    # the background (dips shorter than two smoothing lengths do not end the group), then take the
-    # foot of the rise
-    crossing = k = entry_first
+    # entry: walk back from the entry group's top while the level stays significantly above the
+    # background (dips shorter than two smoothing lengths do not end the group), then take the foot
+    # of the rise that leads to its first core sample (a weak bump merged into the group before its
+    # rise is not the entry)
+    crossing = k = entry_top
     while k > 0:
         k -= 1
         if lev[k] > thr:
             crossing = k
         elif crossing - k > gap:
             break
+    entry_first = crossing + int(np.argmax(core[crossing: entry_top + 1]))
     onset_pos = _foot(lev, crossing, entry_first)
     if exit_pos <= onset_pos:
         return none("the entry onset is not before the exit")
@@ -546,6 +556,7 @@ def _read_band(avg, fs, band, s: ImpactSettings, se_db) -> BandReading:
     return BandReading(band_hz=tuple(band), dynamic_range_db=dyn, onset=(onset_pos + start) % n,
                        exit=(exit_pos + start) % n, n_groups=len(groups), rise_s=rise_s,
                        entry_contrast_db=contrast,
+                       exit_rise=_rise_start(lev, exit_pos)[1],
                        entry_z=float((lev[entry_top] - bg) / max(math.hypot(se[entry_top], se_bg), 1e-12)),
                        valley_db=valley_db, valley_z=valley_z, separation_z=z, separated=separated,
                        start=start, crossing=crossing, first_core=entry_first,
@@ -683,7 +694,8 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
         reason = "no spectrally independent band confirms the interval"
     t_exit = (idx + (lead.exit - lead.lag - pre)) / fs
     return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
-                        t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason, **common)
+                        t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason,
+                        exit_rise_s=float(np.median([readings[k].exit_rise for k in chosen])) / fs, **common)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -739,12 +751,20 @@ class FiniteBallMapping:
         drop = max(self.drop_max_m, self.approach_max_m)
         return -a, math.sqrt(2.0 * ball_radius_m * drop) - a
 
-    def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m):
-        """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s."""
+    def extent_rad(self, t_s, t_ci_s, *, cage_speed_rad_s, ball_radius_m, raceway_diameter_m,
+                   exit_rise_s=0.0):
+        """Angular extent Δφ and its interval, rad, from T and its (statistical) interval, s.
+
+        ``exit_rise_s`` (the exit group's rise from its foot to its peak, s) widens the interval's
+        lower side: where the exit is a sequence of strikes (the ball rebounds off the trailing edge),
+        their ringing builds up and the peak can come after the full re-stress, by at most that
+        rise, since the rise's foot is the first strike and that precedes the re-stress.
+        """
         lo_c, hi_c = self.offsets_m(ball_radius_m)
         radius = raceway_diameter_m / 2
         mid, half = 0.5 * (lo_c + hi_c) / radius, 0.5 * (hi_c - lo_c) / radius
         phi = cage_speed_rad_s * t_s + mid
         below = cage_speed_rad_s * (t_s - t_ci_s[0])
         above = cage_speed_rad_s * (t_ci_s[1] - t_s)
-        return phi, (max(phi - math.hypot(below, half), 0.0), phi + math.hypot(above, half))
+        late = cage_speed_rad_s * max(exit_rise_s, 0.0)
+        return phi, (max(phi - math.hypot(below, half + late), 0.0), phi + math.hypot(above, half))
