@@ -572,7 +572,8 @@ def _confirmed_bands(readings, bands, strong, order, s: ImpactSettings) -> list:
     """The bands that carry the estimate when spectrally independent bands confirm an interval.
 
     Every band whose reading passed the two-event test proposes its interval; an interval is
-    confirmed when two spectrally disjoint bands read it (within ``agree_tolerance``). Of the
+    confirmed when two strong bands (``min_dynamic_range_db``) read it and two spectrally disjoint
+    bands do (within ``agree_tolerance``; a disjoint one may be weaker). Of the
     confirmed intervals the longest is the entry-to-exit one: the ball's de-stressing at the entry
     precedes every strike of the exit, and high bands that miss the slow de-stressing read the
     interval between two strikes of the exit instead. Returns the strong bands (at most
@@ -585,8 +586,9 @@ def _confirmed_bands(readings, bands, strong, order, s: ImpactSettings) -> list:
             continue
         v = readings[k].interval
         members = [j for j in two if abs(readings[j].interval / v - 1) <= s.agree_tolerance]
-        if any(_disjoint(bands[i], bands[j]) for i in members for j in members if i < j) and (
-                best is None or v > best[0]):
+        if (sum(strong[j] for j in members) >= 2
+                and any(_disjoint(bands[i], bands[j]) for i in members for j in members if i < j)
+                and (best is None or v > best[0])):
             best = (v, members)
     return [] if best is None else [k for k in order if k in best[1] and strong[k]][: s.n_bands]
 
@@ -688,10 +690,15 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     reason = None
     if sum(clear_entry) * 2 <= len(chosen):
         reason = "the entry does not stand out as an event group of its own"
-    elif len(agreeing) < 2:
+    elif sum(close(v) for v in per_band) < 2:
         reason = "the bands disagree on the interval"
     elif not confirmed:
         reason = "no spectrally independent band confirms the interval"
+    elif any(strong[k] and r.separated and r.interval / fs > t_ab * (1 + s.agree_tolerance)
+             for k, r in enumerate(readings)):
+        # the entry (the ball's de-stressing) precedes every strike of the exit: a clear band that
+        # sees two events further apart says the confirmed pair may be two strikes of the exit
+        reason = "the bands disagree on the interval: a clear band reads an earlier entry"
     t_exit = (idx + (lead.exit - lead.lag - pre)) / fs
     return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
                         t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason,
