@@ -167,3 +167,101 @@ def test_finite_ball_mapping_reference_values():
                                   raceway_diameter_m=0.04698)
     assert plo < phi < phi_hi
     assert phi == pytest.approx(0.1 + (hi + lo) / 2 / (0.04698 / 2))
+
+
+# --- the two-event test on synthetic averaged passages --------------------------------------------
+
+_FS = 51200.0
+_BAND = (10000.0, 20480.0)   # 1/B below the 0.1 ms smoothing: the level's cells are the smoothing's
+
+
+def _passage_stack(rng, events, *, n_pass=60, n=1024, tau=40.0):
+    """Squared envelopes of ``n_pass`` passages: unit exponential background plus, per event
+    ``(sample, power)``, an exponentially decaying burst with exponential (speckle) spread."""
+    t = np.arange(n)
+    w = rng.exponential(1.0, (n_pass, n))
+    for t0, a in events:
+        shape = np.where(t >= t0, a * np.exp(-(t - t0) / tau), 0.0)
+        w += shape[None, :] * rng.exponential(1.0, (n_pass, n))
+    return w
+
+
+def _read(w, settings=None, se_scale=1.0):
+    from diagnostics.events.impacts import _level_se, _read_band
+
+    s = ImpactSettings() if settings is None else settings
+    return _read_band(w.mean(axis=0), _FS, _BAND, s, se_scale * _level_se(w, _FS, s))
+
+
+def test_separation_threshold_reference_value():
+    from scipy.special import ndtri
+
+    from diagnostics.events.impacts import _separation_z
+
+    # cells of max(1/B, smoothing) = 5.12 samples: m = 200 in 1024 samples; alpha/2 over m
+    assert _separation_z(1024, _FS, _BAND, ImpactSettings()) == pytest.approx(4.0556, abs=1e-4)
+    assert _separation_z(1024, _FS, _BAND, ImpactSettings()) == pytest.approx(ndtri(1 - 0.01 / 400))
+
+
+def test_one_event_is_not_separated_two_events_are():
+    rng = np.random.default_rng(11)
+    one = _read(_passage_stack(rng, [(700, 1000.0)]))
+    assert one.valid and not one.separated and one.entry_contrast_db == 0.0
+    two = _read(_passage_stack(rng, [(500, 100.0), (700, 1000.0)]))
+    assert two.valid and two.separated
+    # entry onset at 500, exit peak at 700 (this band's causal delay is under 2 samples)
+    assert abs(two.interval - 200) <= 2
+    # the entry's burst stands ~20 dB over the unit background (less the smoothing's loss)
+    assert 16.0 < two.entry_contrast_db < 21.0
+    assert two.valley_z > two.separation_z and two.valley_db >= ImpactSettings().min_valley_db
+
+
+def test_background_bump_before_the_entry_is_not_the_entry():
+    """A weak bump early in the gap (4 dB, far from the passage's core) is the background's own
+    structure: the entry is the event group that reaches the core."""
+    rng = np.random.default_rng(12)
+    r = _read(_passage_stack(rng, [(150, 1.5), (500, 100.0), (700, 1000.0)]))
+    assert r.separated and abs(r.interval - 200) <= 2
+
+
+def test_two_event_false_positive_rate_is_within_its_level():
+    """On one-event passages (the null), with the dB floor of the valley switched off so that only
+    the statistic decides, the share read as two events stays within alpha = 1 % (binomial bound
+    over 150 records); with the passage average's spread understated tenfold it does not: the
+    statistic's spread is what holds the rate."""
+    s = ImpactSettings(min_valley_db=1e-3)
+    rng = np.random.default_rng(13)
+    stacks = [_passage_stack(rng, [(350, 1000.0)], n=512) for _ in range(150)]
+    fp = sum(_read(w, s).separated for w in stacks)
+    assert fp <= 5   # alpha·150 = 1.5; P(X > 5 | p = 0.01) < 0.5 %
+    fp_lax = sum(_read(w, s, se_scale=0.1).separated for w in stacks)
+    assert fp_lax > 5
+
+
+def test_a_width_beyond_the_ball_is_outside_the_model():
+    from dataclasses import replace
+
+    from diagnostics.width import estimate_width_from_impacts
+
+    x, _ = passages_record(t_ab_s=3e-3, n_periods=60, seed=7)
+    ev = locate_impacts(x, 51200.0, fault_frequency_hz=50.0, settings=_QUICK)
+    assert ev.separable, ev.reason
+    w = estimate_width_from_impacts(ev, bearing="6205", fault_frequency_hz=50.0)
+    assert w.width_m is not None and w.width_m < 7.94e-3
+    # 6205 at a 50 Hz outer-race rate: v = wc·D/2 ≈ 0.82 m/s; 11 ms ≈ 9 mm > the 7.94 mm ball
+    far = replace(ev, t_ab_s=11e-3, t_ab_ci_s=(10.9e-3, 11.1e-3))
+    w = estimate_width_from_impacts(far, bearing="6205", fault_frequency_hz=50.0)
+    assert w.width_m is None and w.verdict_code == "no_width"
+    assert [r.code for r in w.reasons] == ["model_misfit"]
+    assert w.reasons[0].limit == pytest.approx(7.94e-3, rel=1e-3)
+
+
+def test_exit_rise_widens_only_the_lower_side():
+    m = FiniteBallMapping()
+    kw = dict(cage_speed_rad_s=50.0, ball_radius_m=3.97e-3, raceway_diameter_m=0.04698)
+    phi, (_, hi) = m.extent_rad(2e-3, (1.9e-3, 2.1e-3), **kw)
+    phi2, (lo2, hi2) = m.extent_rad(2e-3, (1.9e-3, 2.1e-3), exit_rise_s=0.2e-3, **kw)
+    a, b = m.offsets_m(3.97e-3)
+    half = (b - a) / 2 / (0.04698 / 2)
+    assert phi2 == phi and hi2 == hi
+    assert lo2 == pytest.approx(phi - np.hypot(50.0 * 0.1e-3, half + 50.0 * 0.2e-3))
