@@ -571,26 +571,44 @@ def _disjoint(b1, b2) -> bool:
 def _confirmed_bands(readings, bands, strong, order, s: ImpactSettings) -> list:
     """The bands that carry the estimate when spectrally independent bands confirm an interval.
 
-    Every band whose reading passed the two-event test proposes its interval; an interval is
-    confirmed when two strong bands (``min_dynamic_range_db``) read it and two spectrally disjoint
-    bands do (within ``agree_tolerance``; a disjoint one may be weaker). Of the
-    confirmed intervals the longest is the entry-to-exit one: the ball's de-stressing at the entry
-    precedes every strike of the exit, and high bands that miss the slow de-stressing read the
-    interval between two strikes of the exit instead. Returns the strong bands (at most
+    Every strong band whose reading passed the two-event test proposes its interval; any band's
+    reading may support it (where entry and exit merge into one group, its foot and peak still
+    mark them); an interval is confirmed when two strong bands (``min_dynamic_range_db``) read it
+    and two spectrally disjoint bands do (within ``agree_tolerance``; a disjoint one may be
+    weaker). Of the confirmed intervals the longest is the entry-to-exit one: the ball's
+    de-stressing at the entry precedes every strike of the exit, and high bands that miss the slow
+    de-stressing read the interval between two strikes of the exit instead. Returns the strong bands (at most
     ``n_bands``, clearest first) that read it, or [] when no interval is confirmed.
     """
-    two = [k for k, r in enumerate(readings) if r.valid and r.separated and r.interval > 0]
+    read = [k for k, r in enumerate(readings) if r.valid and r.interval > 0]
     best = None
-    for k in two:
-        if not strong[k]:
+    for k in read:
+        if not (strong[k] and readings[k].separated):
             continue
         v = readings[k].interval
-        members = [j for j in two if abs(readings[j].interval / v - 1) <= s.agree_tolerance]
+        members = [j for j in read if abs(readings[j].interval / v - 1) <= s.agree_tolerance]
         if (sum(strong[j] for j in members) >= 2
                 and any(_disjoint(bands[i], bands[j]) for i in members for j in members if i < j)
                 and (best is None or v > best[0])):
             best = (v, members)
     return [] if best is None else [k for k in order if k in best[1] and strong[k]][: s.n_bands]
+
+
+def _earlier_entry(readings, strong, t_ab, s: ImpactSettings) -> bool:
+    """Whether a strong two-event band, supported by a second band, reads a longer interval than
+    ``t_ab`` (samples) beyond ``agree_tolerance``.
+
+    The entry (the ball's de-stressing) precedes every strike of the exit: high bands that miss it
+    read two strikes, and spectrally disjoint ones confirm that shorter pair; two bands that see
+    the events further apart make the pairing ambiguous.
+    """
+    tol = s.agree_tolerance
+    for k, r in enumerate(readings):
+        if strong[k] and r.separated and r.interval > t_ab * (1 + tol):
+            if any(j != k and q.valid and abs(q.interval / r.interval - 1) <= tol
+                   for j, q in enumerate(readings)):
+                return True
+    return False
 
 
 def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
@@ -680,25 +698,23 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     def close(v):
         return t_ab > 0 and abs(v / t_ab - 1) <= s.agree_tolerance
 
-    clear_entry = [readings[k].separated for k in chosen]
+    # the entry is an event of its own (the two-event test) in most bands that read the interval;
+    # where entry and exit merge into one group in some bands, others must still part them
+    clear_entry = [r.separated for r in readings if r.valid and close(r.interval / fs)]
     # independent evidence: two spectrally disjoint bands read the interval (one mode's ringing, or
     # a beat of it, shows in the bands that hold that mode only)
-    agreeing = [b for r, b in zip(readings, bands, strict=True)
-                if r.valid and r.separated and close(r.interval / fs)]
+    agreeing = [b for r, b in zip(readings, bands, strict=True) if r.valid and close(r.interval / fs)]
     confirmed = any(b1[0] >= b2[1] or b1[1] <= b2[0]
                     for i, b1 in enumerate(agreeing) for b2 in agreeing[i + 1:])
     reason = None
-    if sum(clear_entry) * 2 <= len(chosen):
+    if sum(clear_entry) * 2 <= len(clear_entry):
         reason = "the entry does not stand out as an event group of its own"
     elif sum(close(v) for v in per_band) < 2:
         reason = "the bands disagree on the interval"
     elif not confirmed:
         reason = "no spectrally independent band confirms the interval"
-    elif any(strong[k] and r.separated and r.interval / fs > t_ab * (1 + s.agree_tolerance)
-             for k, r in enumerate(readings)):
-        # the entry (the ball's de-stressing) precedes every strike of the exit: a clear band that
-        # sees two events further apart says the confirmed pair may be two strikes of the exit
-        reason = "the bands disagree on the interval: a clear band reads an earlier entry"
+    elif _earlier_entry(readings, strong, t_ab * fs, s):
+        reason = "the bands disagree on the interval: two bands read an earlier entry"
     t_exit = (idx + (lead.exit - lead.lag - pre)) / fs
     return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
                         t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason,
