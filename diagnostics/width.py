@@ -178,7 +178,8 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     ``impacts.t_ab_s``) and the **echo** (the delay of the entry's echo in the envelope,
     ``impacts.echo``). Each interval becomes an angular extent through the finite-ball mapping
     (:class:`~diagnostics.events.impacts.FiniteBallMapping`: Δφ = ωc·T + c/R, c in the range of the
-    reference the interval runs from), then ``L = D·sin(Δφ/2)``.
+    reference the interval runs from; the onset reading's lower side also allows the exit group's
+    rise), then ``L = D·sin(Δφ/2)``.
 
     * Both accepted: their extent intervals must overlap (else ``estimators_disagree``, no width);
       the narrower one carries the estimate and the other confirms it.
@@ -188,7 +189,8 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
       (no events above the background), with no bound: an entry hidden in the exit's rise does not
       bound the width.
 
-    Clipping next to the events (``unreliable``) withholds any width.
+    A width longer than the ball is refused (``model_misfit``: the mapping's model), and clipping next
+    to the events (``unreliable``) withholds any width.
     """
     mapping = FiniteBallMapping() if mapping is None else mapping
     g = get_bearing(bearing)
@@ -200,7 +202,8 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
     nan2 = (float("nan"), float("nan"))
     onset = None  # (T, T interval, extent, extent interval)
     if impacts.t_ab_s is not None:
-        ext, ext_ci = mapping.extent_rad(impacts.t_ab_s, impacts.t_ab_ci_s, **geometry)
+        ext, ext_ci = mapping.extent_rad(impacts.t_ab_s, impacts.t_ab_ci_s, exit_rise_s=impacts.exit_rise_s,
+                                         **geometry)
         onset = (impacts.t_ab_s, impacts.t_ab_ci_s, ext, ext_ci)
     echo_ev = getattr(impacts, "echo", None)
     echo = None
@@ -228,6 +231,14 @@ def estimate_width_from_impacts(impacts, *, bearing, fault_frequency_hz: float, 
         reasons.insert(0, Reason(code=impacts.refusal_code, value=None, limit=None, detail=impacts.reason))
     t_ab, ci, extent, extent_ci = carried if carried is not None else (float("nan"), nan2, None, None)
     raw = float(angle_to_width(extent, g)) if extent is not None else float("nan")
+    if not reasons and raw > g.ball_diameter_m:
+        # the finite-ball mapping holds for a spall shorter than the ball (the ball bridges a longer
+        # one and rolls on its floor): two events this far apart are of another origin (the balls'
+        # entry into and exit from the load zone, two defects)
+        reasons.append(Reason(code="model_misfit", value=raw, limit=g.ball_diameter_m,
+                              detail=f"the entry-to-exit interval spans {raw * 1e3:.2f} mm, more than the "
+                                     f"ball's diameter {g.ball_diameter_m * 1e3:.2f} mm: outside the "
+                                     f"finite-ball model"))
     resolvable = not reasons
     w = raw if resolvable else None
     wci = ((float(angle_to_width(extent_ci[0], g)), float(angle_to_width(extent_ci[1], g)))
