@@ -16,7 +16,7 @@ from scipy import signal as sps
 from diagnostics._checks import as_signal, check_fs
 from spall_core.errors import ParameterError
 
-__all__ = ["bandpass", "butter_sos", "check_band"]
+__all__ = ["bandpass", "butter_sos", "check_band", "sosfiltfilt"]
 
 log = logging.getLogger(__name__)
 
@@ -37,6 +37,49 @@ def butter_sos(order: int, wn, btype: str, fs: float | None = None) -> np.ndarra
     """
     wn = tuple(float(w) for w in wn) if np.ndim(wn) else float(wn)
     return _butter_sos_cached(int(order), wn, btype, None if fs is None else float(fs)).copy()
+
+
+try:  # scipy's own padding and slicing helpers of sosfiltfilt (see sosfiltfilt below)
+    from scipy.signal._arraytools import axis_reverse, axis_slice
+    from scipy.signal._signaltools import _validate_pad
+except ImportError:  # pragma: no cover - a scipy without them: scipy.signal.sosfiltfilt itself
+    _validate_pad = None
+
+
+@functools.lru_cache(maxsize=64)
+def _sos_zi(sos_bytes: bytes, n_sections: int) -> np.ndarray:
+    zi = sps.sosfilt_zi(np.frombuffer(sos_bytes, dtype=np.float64).reshape(n_sections, 6))
+    zi.setflags(write=False)
+    return zi
+
+
+def sosfiltfilt(sos, x, *, axis: int = -1, padlen: int | None = None) -> np.ndarray:
+    """``scipy.signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)`` (odd extension), the same
+    steps in the same order, with the initial conditions ``sosfilt_zi(sos)`` computed once per design.
+
+    ``sosfilt_zi`` solves a small linear system per section on every call: for the few designs that
+    recur on every record it was a fair share of the zero-phase filters' cost on short records.
+    """
+    sos = np.asarray(sos)
+    x = np.asarray(x)
+    if (_validate_pad is None or sos.dtype != np.float64 or sos.ndim != 2 or sos.shape[1] != 6
+            or x.ndim == 0 or x.dtype != np.float64):
+        return sps.sosfiltfilt(sos, x, axis=axis, padlen=padlen)
+    n_sections = sos.shape[0]
+    ntaps = 2 * n_sections + 1
+    ntaps -= min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
+    edge, ext = _validate_pad("odd", padlen, x, axis, ntaps=ntaps)
+    zi_shape = [1] * x.ndim
+    zi_shape[axis] = 2
+    zi = _sos_zi(np.ascontiguousarray(sos).tobytes(), n_sections).reshape([n_sections, *zi_shape])
+    x_0 = axis_slice(ext, stop=1, axis=axis)
+    y, _ = sps.sosfilt(sos, ext, axis=axis, zi=zi * x_0)
+    y_0 = axis_slice(y, start=-1, axis=axis)
+    y, _ = sps.sosfilt(sos, axis_reverse(y, axis=axis), axis=axis, zi=zi * y_0)
+    y = axis_reverse(y, axis=axis)
+    if edge > 0:
+        y = axis_slice(y, start=edge, stop=-edge, axis=axis)
+    return np.asarray(y)
 
 
 def check_band(band_hz, fs: float, *, name: str = "band_hz") -> tuple[float, float]:
@@ -126,4 +169,4 @@ def bandpass(x, fs, *, band_hz, order: int = 4) -> np.ndarray:
     # sosfiltfilt's default pad is 3*(2*n_sections+1) samples; it must be shorter than the record.
     padlen = min(3 * (2 * sos.shape[0] + 1), x.size - 1)
     log.debug("band-pass %.1f-%.1f Hz, order %d, zero phase", lo, hi, order)
-    return np.ascontiguousarray(sps.sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)
+    return np.ascontiguousarray(sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)

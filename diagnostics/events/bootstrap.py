@@ -68,8 +68,8 @@ def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
     ta = np.full(tpl.shape[0], float(t_a))
     tb = np.full(tpl.shape[0], float(t_b))
     for _ in range(n_iter):
-        pa, pb = pulse(n[None, :] - ta[:, None]), pulse(n[None, :] - tb[:, None])
-        da, db = pulse.derivative(n[None, :] - ta[:, None]), pulse.derivative(n[None, :] - tb[:, None])
+        # both onsets of every replicate read from the tables at once (the same values as four calls)
+        (pa, pb), (da, db) = pulse.with_derivative(n[None, None, :] - np.stack([ta, tb])[:, :, None])
         d = np.stack([pa, pb], axis=2)
         coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
                                np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]

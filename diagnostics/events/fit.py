@@ -20,7 +20,7 @@ from scipy import signal
 from diagnostics.events.passages import Passages, _change_point, _windows, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
-from diagnostics.filters import butter_sos
+from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
 
 __all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
@@ -97,7 +97,7 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
     # A: where the passage's broadband activity starts, of the opposite sign
     t_max = settings.max_angle_fraction * period
     lo = int(max(2, t_b0 - t_max - ENTRY_LEAD))
-    activity = signal.sosfiltfilt(butter_sos(2, ACTIVITY_HIGHPASS, "highpass"), template_raw)
+    activity = sosfiltfilt(butter_sos(2, ACTIVITY_HIGHPASS, "highpass"), template_raw)
     cp = lo + _change_point(activity[lo:int(t_b0)])
     # coarse entry: the downward band-limited step in the averaged record around where the activity
     # starts, and right before B (for a small spall A sits there)
@@ -160,12 +160,27 @@ def fit_residual(fit: TwoEventFit) -> float:
 # the pieces
 def _pair_design(pulse, n, t_a, t_b):
     """Columns ``p(n − tA), p(n − tB)``: the two steps of one passage."""
-    return np.column_stack([pulse(n - t_a), pulse(n - t_b)])
+    return _pair_columns(pulse, n, t_a, t_b)[0]
+
+
+def _pair_columns(pulse, n, t_a, t_b):
+    """``(design, p'(n − tA), p'(n − tB))``: the two steps of one passage and their slopes.
+
+    Both onsets are read from the tables at once (:meth:`StepPulse.with_derivative`): the same
+    values as one :func:`_pair_design` and two ``pulse.derivative`` calls, in contiguous arrays.
+    """
+    p, dp = pulse.with_derivative(n[None, :] - np.array([[float(t_a)], [float(t_b)]]))
+    return np.column_stack([p[0], p[1]]), dp[0], dp[1]
+
+
+def _lstsq1(a, b):
+    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for one matrix (see :func:`_lstsq_stack`)."""
+    return _lstsq_stack(a[None], b[None])[0]
 
 
 def _pair_rss(y, n, pulse, t_a, t_b):
     m = _pair_design(pulse, n, t_a, t_b)
-    coef, *_ = np.linalg.lstsq(m, y, rcond=None)
+    coef = _lstsq1(m, y)
     r = y - m @ coef
     return float(r @ r), coef
 
@@ -173,9 +188,13 @@ def _pair_rss(y, n, pulse, t_a, t_b):
 def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
     """Best single pulse position on ``grid`` (largest explained energy), optionally of one sign."""
     best = (0.0, None, 0.0)
-    for t in grid:
-        m = np.abs(n - t) < half
-        v = pulse(n[m] - t)
+    grid = np.asarray(grid, float)
+    # every grid point's pulse over the whole passage at once (elementwise: p(n[m] − t) = p(n − t)[m])
+    shifted = n[None, :] - grid[:, None]
+    inside = np.abs(shifted) < half
+    table = pulse(shifted)
+    for t, m, row in zip(grid, inside, table, strict=True):
+        v = row[m]
         vv = v @ v
         if vv <= 0:
             continue
@@ -186,6 +205,14 @@ def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
         if gain > best[0]:
             best = (gain, float(t), float(a))
     return best
+
+
+def _runs(inside):
+    """``[np.flatnonzero(row) for row in inside]`` for rows that are each one run of consecutive
+    True (a window ``lo < n < hi`` over the increasing sample index ``n``)."""
+    count = inside.sum(axis=1)
+    first = np.argmax(inside, axis=1)
+    return [np.arange(f, f + c) for f, c in zip(first.tolist(), count.tolist(), strict=True)]
 
 
 def _lstsq_stack(a, b):
@@ -221,7 +248,7 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
     shares = np.zeros(len(grid))
     heights = np.zeros(len(grid))
     inside = (n[None, :] > grid[:, None] - before) & (n[None, :] < grid[:, None] + after)
-    rows = [np.flatnonzero(row) for row in inside]
+    rows = _runs(inside)
     # the onsets whose windows hold the same number of samples are solved as one stack (the
     # same LAPACK solve per window as one call each, without ~450 calls' overhead per record)
     for n_in in sorted({r.size for r in rows if r.size >= 5}):
@@ -273,11 +300,10 @@ def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
 def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
     """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
     for _ in range(n_iter):
-        design = _pair_design(pulse, n, t_a, t_b)
-        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-        jac = np.column_stack([design, -coef[0] * pulse.derivative(n - t_a),
-                               -coef[1] * pulse.derivative(n - t_b)])
-        step, *_ = np.linalg.lstsq(jac, y - design @ coef, rcond=None)
+        design, slope_a, slope_b = _pair_columns(pulse, n, t_a, t_b)
+        coef = _lstsq1(design, y)
+        jac = np.column_stack([design, -coef[0] * slope_a, -coef[1] * slope_b])
+        step = _lstsq1(jac, y - design @ coef)
         # a step larger than a sample means the linearisation is not to be trusted: damp it
         scale = min(1.0, 1.0 / max(abs(step[2]), abs(step[3]), 1e-12))
         t_a, t_b = t_a + scale * step[2], t_b + scale * step[3]
@@ -289,7 +315,7 @@ def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
     grid = np.asarray(grid, float)
     margin = settings.fit_margin_samples
     inside = (n[None, :] > grid[:, None] - margin) & (n[None, :] < t_b + margin)
-    rows = [np.flatnonzero(row) for row in inside]
+    rows = _runs(inside)
     fits = [None] * len(grid)
     # windows of one length solved as one stack (_lstsq_stack: the same solutions as _pair_rss)
     for size in sorted({r.size for r in rows}):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from diagnostics.events.fit import TwoEventFit, _pair_design
+from diagnostics.events.fit import TwoEventFit, _pair_columns
 from spall_core.errors import ParameterError
 
 __all__ = ["Influence", "passage_influence", "reject_outliers"]
@@ -36,21 +36,17 @@ def passage_influence(fit: TwoEventFit) -> Influence:
     w_lo, w_hi = fit.window
     nn = np.arange(w_lo, w_hi, dtype=float)
     pulse, t_a, t_b, amp_a, amp_b = fit.pulse, fit.t_a, fit.t_b, fit.amp_a, fit.amp_b
-    design = _pair_design(pulse, nn, t_a, t_b)
-    jac = np.column_stack([
-        design,
-        -amp_a * pulse.derivative(nn - t_a),
-        -amp_b * pulse.derivative(nn - t_b),
-    ])
+    design, slope_a, slope_b = _pair_columns(pulse, nn, t_a, t_b)
+    jac = np.column_stack([design, -amp_a * slope_a, -amp_b * slope_b])
     model = design @ fit.coef
     seg = fit.windows[:, w_lo:w_hi]
     delta = (seg - model) @ np.linalg.pinv(jac).T
     n_pass = seg.shape[0]
-    p_b = pulse(nn - t_b)
+    p_b = np.ascontiguousarray(design[:, 1])
     p_norm = float(np.sqrt(p_b @ p_b))
     proj = (seg - seg.mean(axis=0)) @ (p_b / p_norm)
     pulse_noise = float(np.std(proj, ddof=1) / math.sqrt(n_pass)) if n_pass > 1 else 0.0
-    p_a = pulse(nn - t_a)
+    p_a = np.ascontiguousarray(design[:, 0])
     if pulse_noise > 0:
         evidence_a = float(abs(amp_a) * np.sqrt(p_a @ p_a) / pulse_noise)
         evidence_b = float(abs(amp_b) * p_norm / pulse_noise)

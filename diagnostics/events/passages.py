@@ -17,7 +17,7 @@ from scipy import fft as sfft
 from scipy import signal
 
 from diagnostics.events.settings import EventSettings
-from diagnostics.filters import butter_sos
+from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
 
 __all__ = [
@@ -125,7 +125,7 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
         )
     max_lag = int(max(MIN_ALIGN_LAG, math.ceil(settings.passage_jitter * period)))
     align_band = butter_sos(4, ALIGN_BAND, "bandpass")
-    anchors = complete(_align(signal.sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
+    anchors = complete(_align(sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
     if anchors.size < MIN_PASSAGES:
         raise SignalError(f"fewer than {MIN_PASSAGES} passages survive alignment; use a longer record")
     windows, raw_windows = _windows_of((y, source), anchors - pre, length)

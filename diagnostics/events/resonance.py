@@ -20,7 +20,7 @@ from scipy import signal
 
 from diagnostics._checks import as_signal
 from diagnostics.events.settings import EventSettings
-from diagnostics.filters import butter_sos
+from diagnostics.filters import butter_sos, sosfiltfilt
 
 __all__ = ["invert_resonance", "resonance_from_template", "resonance_peak"]
 
@@ -135,7 +135,7 @@ def resonance_from_template(template_raw, t_b, nu0, q, n_fit=AR_FIT_SAMPLES):
         return nu0, q
     band = (max(AR_BAND[0] * nu0, 0.01), min(AR_BAND[1] * nu0, 0.49))
     sos = butter_sos(2, (2 * band[0], 2 * band[1]), "bandpass")
-    y = signal.sosfiltfilt(sos, seg_all)[lo:lo + n_fit]
+    y = sosfiltfilt(sos, seg_all)[lo:lo + n_fit]
     a = np.column_stack([y[1:-1], y[:-2]])
     coef, *_ = np.linalg.lstsq(a, y[2:], rcond=None)
     roots = np.roots([1.0, -coef[0], -coef[1]])

@@ -102,15 +102,30 @@ class StepPulse:
         d2 = np.gradient(self.slope, self.step)
         return (self.slope, d2, np.gradient(d2, self.step))
 
-    def _interp(self, table, t):
-        t = np.asarray(t, float)
-        idx = (t - self.tau[0]) / self.step
+    def with_derivative(self, t):
+        """``(p(t), p'(t))``: both tables read at one set of interpolation weights (the same values
+        as :meth:`__call__` and :meth:`derivative`, bit for bit, without computing them twice)."""
+        i0, fr, inside = self._weights(t)
+        w0 = 1.0 - fr
+        return tuple(self._read(table, i0, fr, w0, inside) for table in (self.value, self.slope))
+
+    def _weights(self, t):
+        """Table index, fraction and inside mask of the points ``t`` (see :meth:`_interp`)."""
+        idx = (np.asarray(t, float) - self.tau[0]) / self.step
         i0 = np.floor(idx)
         inside = (i0 >= 0) & (i0 < self.tau.size - 1)
-        i0 = np.where(inside, i0, 0).astype(int)
-        fr = idx - i0
-        out = table[i0] * (1.0 - fr) + table[i0 + 1] * fr
+        i0 = np.where(inside, i0, 0).astype(np.intp)
+        return i0, idx - i0, inside
+
+    @staticmethod
+    def _read(table, i0, fr, w0, inside):
+        out = table[i0] * w0
+        out += table[1:][i0] * fr  # table[i0 + 1] without the index array's copy
         return np.where(inside, out, 0.0)
+
+    def _interp(self, table, t):
+        i0, fr, inside = self._weights(t)
+        return self._read(table, i0, fr, 1.0 - fr, inside)
 
 
 def cache_dir() -> Path | None:
