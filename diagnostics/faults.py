@@ -16,6 +16,7 @@ Fisher's method (``−2 Σ ln p ~ χ²(2H)``). The score is ``−log10`` of the 
 from __future__ import annotations
 
 import functools
+import itertools
 import logging
 import math
 from dataclasses import dataclass, field
@@ -34,6 +35,7 @@ __all__ = [
     "HarmonicLine",
     "check_fault_frequencies",
     "harmonic_evidence",
+    "harmonic_scores_rows",
     "identify_fault",
 ]
 
@@ -302,6 +304,70 @@ def harmonic_evidence(
     if scalar:
         out = {key: v[..., 0, :] if v.ndim == len(shape) else v[..., 0] for key, v in out.items()}
     return out
+
+
+def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance, native_df_hz, max_hz_rows):
+    """``score`` and ``available`` of :func:`harmonic_evidence` for several SES matrices of different
+    lengths at once (the rows of a kurtogram: bands × bins, the bins halving from row to row).
+
+    Parameters
+    ----------
+    ses_rows : sequence of ndarray, shapes (bands_r, n_bins_r)
+        SES magnitudes, all on the grid ``k·df_hz``.
+    df_hz, f0_hz, n_harmonics, slip_tolerance, native_df_hz
+        As for :func:`harmonic_evidence` (``f0_hz`` a sequence of T frequencies).
+    max_hz_rows : sequence of float
+        Highest usable frequency of each matrix; it must stay below ``(n_bins_r − 2)·df_hz`` (a
+        band's SES reaches its band width, and 0.9 of it is used), so that every line it allows
+        lies inside the matrix.
+
+    Returns
+    -------
+    list of (score (bands_r, T), available (bands_r, T, H)), one per matrix, equal to those of
+    ``harmonic_evidence(ses_rows[r], ..., max_hz=max_hz_rows[r])`` bit for bit.
+
+    Notes
+    -----
+    The lines' bins depend only on the grid and the combs, not on a matrix's length (a longer
+    matrix only lets more lines pass the ``top_hz <= max_hz`` test), so every band of every matrix
+    is scored in one pass: each line's window and background bins gathered from all bands together,
+    one partial sort per line instead of one per line and matrix. Bins a matrix does not hold are
+    read clamped to its last bin, only for lines that ``max_hz`` marks unavailable anyway.
+    """
+    f0s = np.atleast_1d(np.asarray(f0_hz, dtype=float))
+    n_t, n_h = f0s.size, int(n_harmonics)
+    sizes = [s.shape[-1] for s in ses_rows]
+    counts = [s.shape[0] for s in ses_rows]
+    for s, m in zip(sizes, max_hz_rows, strict=True):
+        if not m <= (s - 2) * df_hz:
+            raise ParameterError(f"max_hz={m!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
+    widx, wmask, bg_idx, line_ok, w_eff, top_hz = _comb_lines(
+        tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), float(native_df_hz),
+        int(max(sizes)), ())
+    flat = np.concatenate([np.asarray(s, dtype=float).ravel() for s in ses_rows])
+    # per band (all matrices in turn): where its bins start in ``flat`` and its last bin
+    offsets = np.cumsum([0, *[c * s for c, s in zip(counts, sizes, strict=True)]])
+    starts = np.concatenate([o + np.arange(c) * s for o, c, s in zip(offsets, counts, sizes, strict=False)])
+    last = np.repeat(np.asarray(sizes) - 1, counts)
+    max_hz = np.repeat(np.asarray(max_hz_rows, dtype=float), counts)
+    seg = flat[starts[:, None, None] + np.minimum(widx[None], last[:, None, None])]
+    seg = np.where(wmask, seg, -np.inf)  # (bands, L, W), as _window_peaks gathers it
+    interior = seg[..., 1:-1]
+    is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
+    peak = np.where(is_max, interior, -np.inf).max(axis=-1)
+    peak = np.where(np.isfinite(peak), peak, 0.0)
+    med = np.empty_like(peak)
+    for i, r in enumerate(bg_idx):
+        k = r.size
+        mid = ((k - 1) // 2, k // 2)
+        part = np.partition(flat[starts[:, None] + np.minimum(r[None, :], last[:, None])], mid, axis=-1)
+        med[:, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+    ok = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None]) & (med > 0)
+    rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
+    lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan).reshape(-1, n_t, n_h)
+    score, available = _fisher_log10_sf(lp), np.isfinite(lp)
+    edges = np.cumsum([0, *counts])
+    return [(score[a:b], available[a:b]) for a, b in itertools.pairwise(edges)]
 
 
 @dataclass(frozen=True, kw_only=True)

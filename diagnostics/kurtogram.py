@@ -36,6 +36,7 @@ from diagnostics.faults import (
     _check_tolerance,
     check_fault_frequencies,
     harmonic_evidence,
+    harmonic_scores_rows,
 )
 from spall_core.errors import ParameterError
 
@@ -504,6 +505,10 @@ def select_band(
     n_levels = _check_levels(n_levels, n)
     native_df = fs / n
     rows_out, row_scores, row_types = [], [], []
+    # the rows of a record up to CACHED_BANK_SAMPLES are scored together once all are known (the same
+    # scores: harmonic_scores_rows); a longer record's rows one at a time (bounded memory)
+    together = n <= CACHED_BANK_SAMPLES
+    pending = []
     if ff is not None:
         kinds = np.array(list(ff), dtype=object)
         f0s = np.array(list(ff.values()))
@@ -523,6 +528,11 @@ def select_band(
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         ses = np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win_sum)
+        if together and 0.9 * width <= (ses.shape[-1] - 2) * native_df:
+            pending.append((len(row_scores), ses, 0.9 * width, fits))
+            row_scores.append(None)
+            row_types.append(None)
+            continue
         ev = harmonic_evidence(
             ses,
             native_df,
@@ -539,6 +549,19 @@ def select_band(
         best_type = np.where(best > 0, kinds[fits][k], "")
         row_scores.append(best)
         row_types.append(best_type)
+    if pending:
+        scored = harmonic_scores_rows([p[1] for p in pending], native_df, f0s, n_harmonics=n_h,
+                                      slip_tolerance=tol, native_df_hz=native_df,
+                                      max_hz_rows=[p[2] for p in pending])
+        for (r, _, _, fits), (score, available) in zip(pending, scored, strict=True):
+            # the types too wide for the band take no part (-inf: argmax picks among the others, in
+            # their order, as when only they were scored)
+            sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
+            sc[:, ~fits] = -np.inf
+            k = np.argmax(sc, axis=-1)
+            best = sc[np.arange(sc.shape[0]), k]
+            row_scores[r] = best
+            row_types[r] = np.where(best > 0, kinds[k], "")
     kg = _assemble(fs, n, n_levels, _whole_rows(rows_out))
     width = kg.band_hi_hz - kg.band_lo_hz
 

@@ -10,6 +10,7 @@ from diagnostics.events.resonance import welch_psd
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import N_PULSE_FREQUENCIES, lowpass_step, step_pulse, timing_filter_response
 from diagnostics.filters import butter_sos
+from spall_core.errors import ParameterError
 
 
 @pytest.mark.parametrize("n", [64, 65, 1000, 8192, 8193, 65536])
@@ -373,3 +374,107 @@ def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch, block):
     assert np.array_equal(np.concatenate([p[1] for p in parts]), score)
     amp_blocks = np.concatenate([p[2] for p in parts])
     assert np.array_equal(np.where(avail, amp_blocks, 0.0), np.where(avail, amp, 0.0))
+
+
+def test_pulse_and_slope_read_together_are_the_separate_reads():
+    for p in (step_pulse(EventSettings()), lowpass_step(EventSettings())):
+        rng = np.random.default_rng(8)
+        # inside, outside and on the table's ends, in 1-, 2- and 3-D
+        t = np.r_[rng.uniform(-45.0, 45.0, 500), p.tau[0], p.tau[-1], p.tau[-2], -1e9, 1e9, np.nan]
+        for shape in [(t.size,), (t.size // 7, 7), (t.size // 14, 2, 7)]:
+            tt = t[: int(np.prod(shape))].reshape(shape)
+            value, slope = p.with_derivative(tt)
+            assert np.array_equal(value, p(tt)) and np.array_equal(slope, p.derivative(tt))
+            # the plain interpolation as it was
+            idx = (tt - p.tau[0]) / p.step
+            i0 = np.floor(idx)
+            inside = (i0 >= 0) & (i0 < p.tau.size - 1)
+            i0 = np.where(inside, i0, 0).astype(int)
+            fr = idx - i0
+            ref = np.where(inside, p.value[i0] * (1.0 - fr) + p.value[i0 + 1] * fr, 0.0)
+            assert np.array_equal(value, ref)
+
+
+def test_pair_columns_and_single_lstsq_are_the_plain_forms():
+    from diagnostics.events.fit import _lstsq1, _pair_columns
+
+    pulse = step_pulse(EventSettings())
+    n = np.arange(30.0, 75.0)
+    rng = np.random.default_rng(9)
+    for t_a, t_b in [(41.3, 52.9), (40.0, 60.0), (np.float64(44.125), 47.5)]:
+        design, slope_a, slope_b = _pair_columns(pulse, n, t_a, t_b)
+        assert np.array_equal(design, np.column_stack([pulse(n - t_a), pulse(n - t_b)]))
+        assert np.array_equal(slope_a, pulse.derivative(n - t_a))
+        assert np.array_equal(slope_b, pulse.derivative(n - t_b))
+        y = rng.normal(size=n.size)
+        assert np.array_equal(_lstsq1(design, y), np.linalg.lstsq(design, y, rcond=None)[0])
+
+
+@pytest.mark.parametrize("axis", [-1, 0])
+def test_sosfiltfilt_with_cached_initial_conditions_is_scipys(axis):
+    from diagnostics.filters import sosfiltfilt
+
+    rng = np.random.default_rng(10)
+    x = rng.standard_normal((300, 4)) if axis == 0 else rng.standard_normal((3, 500))
+    for sos in (butter_sos(4, (0.05, 0.8), "bandpass"), butter_sos(2, 0.03, "highpass"),
+                butter_sos(4, 3000.0, "lowpass", 15360.0)):
+        for padlen in (None, 0, 7):
+            ref = signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)
+            assert np.array_equal(sosfiltfilt(sos, x, axis=axis, padlen=padlen), ref)
+            assert np.array_equal(sosfiltfilt(sos, x, axis=axis, padlen=padlen), ref)  # from the cache
+    with pytest.raises(ValueError):  # scipy's own check of a record shorter than the padding
+        sosfiltfilt(butter_sos(4, (0.05, 0.8), "bandpass"), np.ones(20))
+
+
+def test_window_runs_are_the_rows_flatnonzero():
+    from diagnostics.events.fit import _runs
+
+    n = np.arange(80, dtype=float)
+    grid = np.r_[np.arange(-9.0, 90.0, 0.25), 3.0, 79.5]
+    for lo, hi in [(6.0, 2.0), (12.0, 12.0), (0.1, 0.1)]:
+        inside = (n[None, :] > grid[:, None] - lo) & (n[None, :] < grid[:, None] + hi)
+        got = _runs(inside)
+        assert len(got) == grid.size
+        assert all(np.array_equal(g, np.flatnonzero(r)) for g, r in zip(got, inside, strict=True))
+
+
+def test_kurtogram_rows_scored_together_are_scored_one_by_one():
+    from diagnostics.faults import harmonic_evidence, harmonic_scores_rows
+
+    rng = np.random.default_rng(12)
+    f0s = np.array([75.3, 124.1, 96.5, 9.4])
+    for trial in range(6):
+        df = 15360.0 / 8192 * (1 + trial % 3)
+        rows, max_hz = [], []
+        for level in range(7):  # bands x bins as a kurtogram's rows: bins halving as bands double
+            m = 4096 >> level
+            ses = rng.rayleigh(1.0, (2**level, m + 1))
+            if trial % 2:  # exact ties, and a comb in some bands
+                ses = np.round(ses, 1)
+                lines = f0s[0] * np.arange(1, 4)
+                ses[:, np.rint(lines[lines < m * df] / df).astype(int)] += 9.0
+            rows.append(ses)
+            max_hz.append(0.9 * m * df)
+        got = harmonic_scores_rows(rows, df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                                   max_hz_rows=max_hz)
+        for ses, mx, (score, available) in zip(rows, max_hz, got, strict=True):
+            ref = harmonic_evidence(ses, df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                                    max_hz=mx)
+            assert np.array_equal(score, ref["score"]) and np.array_equal(available, ref["available"])
+    with pytest.raises(ParameterError):  # lines past the end of a row would be read
+        harmonic_scores_rows([rows[-1]], df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                             max_hz_rows=[rows[-1].shape[1] * df])
+
+
+@pytest.mark.parametrize("n", [8192, 20000])
+def test_band_selection_with_rows_scored_together_is_the_row_by_row_selection(monkeypatch, n):
+    from diagnostics import kurtogram
+
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    for seed in range(3):
+        x = _record(n, seed=seed) if seed < 2 else np.random.default_rng(seed).standard_normal(n)
+        ref = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+        monkeypatch.setattr(kurtogram, "CACHED_BANK_SAMPLES", 64)  # every row on its own, as before
+        got = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+        monkeypatch.undo()
+        assert got.to_dict() == ref.to_dict()
