@@ -478,3 +478,37 @@ def test_band_selection_with_rows_scored_together_is_the_row_by_row_selection(mo
         got = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
         monkeypatch.undo()
         assert got.to_dict() == ref.to_dict()
+
+
+def _bootstrap_gauss_newton_einsum(tpl, n, pulse, t_a, t_b, n_iter=3):
+    # diagnostics.events.bootstrap's Gauss-Newton steps as they were: einsum over (replicates, width, k)
+    ta, tb = np.full(tpl.shape[0], float(t_a)), np.full(tpl.shape[0], float(t_b))
+    for _ in range(n_iter):
+        pa, pb = pulse(n[None, :] - ta[:, None]), pulse(n[None, :] - tb[:, None])
+        da, db = pulse.derivative(n[None, :] - ta[:, None]), pulse.derivative(n[None, :] - tb[:, None])
+        d = np.stack([pa, pb], axis=2)
+        coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
+                               np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]
+        resid = tpl - np.einsum("bwi,bi->bw", d, coef)
+        jac = np.stack([pa, pb, -coef[:, :1] * da, -coef[:, 1:] * db], axis=2)
+        jtj = np.einsum("bwi,bwj->bij", jac, jac) + 1e-12 * np.eye(4)
+        step = np.linalg.solve(jtj, np.einsum("bwi,bw->bi", jac, resid)[..., None])[..., 0]
+        scale = np.minimum(1.0, 1.0 / np.maximum(np.abs(step[:, 2:]).max(axis=1), 1e-12))
+        ta, tb = ta + scale * step[:, 2], tb + scale * step[:, 3]
+    return tb - ta
+
+
+def test_bootstrap_sums_in_window_order_are_the_einsum_steps():
+    from diagnostics.events import bootstrap
+
+    pulse = step_pulse(EventSettings())
+    rng = np.random.default_rng(13)
+    for trial in range(60):
+        w, k, n_boot = int(rng.integers(8, 90)), int(rng.integers(3, 60)), int(rng.choice([2, 3, 50, 200]))
+        n = np.arange(40, 40 + w, dtype=float)
+        t_a, t_b = 40 + rng.uniform(3, w / 2), 40 + rng.uniform(w / 2, w - 3)
+        windows = rng.uniform(0.001, 0.5) * rng.normal(size=(k, w)) + pulse(n - t_a) - 0.8 * pulse(n - t_b)
+        draws = np.random.default_rng(trial).integers(0, k, size=(n_boot, k))
+        ref = _bootstrap_gauss_newton_einsum(windows[draws].mean(axis=1), n, pulse, t_a, t_b)
+        got = bootstrap._bootstrap_t_ab(windows, n, pulse, t_a, t_b, n_boot=n_boot, rng=trial)
+        assert np.array_equal(got, ref, equal_nan=True)

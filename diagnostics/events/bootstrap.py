@@ -53,6 +53,30 @@ def bootstrap_t_ab(fit: TwoEventFit, influence: Influence, settings: EventSettin
 _GATHER_BLOCK = 1 << 22
 
 
+def _dot(u, v):
+    """``Σ_w u[w]·v[w]`` for every replicate (columns), summed in window order from 0.
+
+    The order ``np.einsum("bwi,bwj->bij", ...)`` sums in (checked in the tests), a sum along the
+    leading axis; einsum spent its time on the small inner axes of the (replicates, width, 4) stacks.
+    """
+    return np.add.reduce(u * v, axis=0, initial=0.0)
+
+
+def _gram(cols):
+    """(replicates, k, k) Gram matrices ``Σ_w c_i[w]·c_j[w]`` of k columns (width, replicates)."""
+    k = len(cols)
+    g = np.empty((cols[0].shape[1], k, k))
+    for i in range(k):
+        for j in range(i, k):
+            g[:, i, j] = g[:, j, i] = _dot(cols[i], cols[j])
+    return g
+
+
+def _cross(cols, y):
+    """(replicates, k): ``Σ_w c_i[w]·y[w]`` of k columns and y, all (width, replicates)."""
+    return np.stack([_dot(c, y) for c in cols], axis=-1)
+
+
 def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
     """T_AB (samples) of bootstrap templates: passages resampled with replacement, each re-fitted by a
     few (batched) Gauss–Newton steps from the template solution."""
@@ -67,16 +91,16 @@ def _bootstrap_t_ab(windows, n, pulse, t_a, t_b, *, n_boot, rng, n_iter=3):
         tpl[a:a + step] = windows[draws[a:a + step]].mean(axis=1)
     ta = np.full(tpl.shape[0], float(t_a))
     tb = np.full(tpl.shape[0], float(t_b))
+    tpl_t = tpl.T  # (width, replicates): the sums over the window run over the leading axis
     for _ in range(n_iter):
-        # both onsets of every replicate read from the tables at once (the same values as four calls)
-        (pa, pb), (da, db) = pulse.with_derivative(n[None, None, :] - np.stack([ta, tb])[:, :, None])
-        d = np.stack([pa, pb], axis=2)
-        coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
-                               np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]
-        resid = tpl - np.einsum("bwi,bi->bw", d, coef)
-        jac = np.stack([pa, pb, -coef[:, :1] * da, -coef[:, 1:] * db], axis=2)
-        jtj = np.einsum("bwi,bwj->bij", jac, jac) + 1e-12 * np.eye(4)
-        step = np.linalg.solve(jtj, np.einsum("bwi,bw->bi", jac, resid)[..., None])[..., 0]
+        # both onsets of every replicate read from the tables at once, (width, replicates) each
+        (pa, pb), (da, db) = pulse.with_derivative(n[None, :, None] - np.stack([ta, tb])[:, None, :])
+        coef = np.linalg.solve(_gram((pa, pb)) + 1e-12 * np.eye(2),
+                               _cross((pa, pb), tpl_t)[..., None])[..., 0]
+        resid = tpl - (pa.T * coef[:, :1] + pb.T * coef[:, 1:])
+        jac = (pa, pb, -coef[:, 0] * da, -coef[:, 1] * db)
+        jtj = _gram(jac) + 1e-12 * np.eye(4)
+        step = np.linalg.solve(jtj, _cross(jac, resid.T)[..., None])[..., 0]
         scale = np.minimum(1.0, 1.0 / np.maximum(np.abs(step[:, 2:]).max(axis=1), 1e-12))
         ta, tb = ta + scale * step[:, 2], tb + scale * step[:, 3]
     return tb - ta
