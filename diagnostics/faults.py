@@ -50,6 +50,17 @@ _LN2 = math.log(2.0)
 _SHAFT_MARGIN = 2.0
 #: The SES a FaultIdentification keeps reaches this multiple of the highest fault frequency.
 SES_KEEP_FAULT_MULTIPLE = 10.0
+#: Records longer than this get only the SES bins the combs and the kept SES read, computed in
+#: chunks (:func:`padded_spectrum_bins`), instead of the whole zero-padded FFT — that FFT (an 8·N
+#: real input and a 4·N complex output) was the memory peak of a long record's diagnosis (≈ 1.3 GB at
+#: 10⁷ samples). Up to this length (the rigs' 8192-point records, HIT-SM's 262,144) the SES is the
+#: whole FFT's, bit for bit; above it the bins agree with it to ~1e-12 of the spectrum's peak.
+BINS_ONLY_MIN_SAMPLES = 1 << 18
+#: Bins kept beyond the last one a comb's background reaches: a line is usable only while its
+#: background ends at least one bin before the array's end (``bhi + 1 < n_bins``).
+BINS_MARGIN = 4
+#: Samples of the twiddled input built at once in :func:`padded_spectrum_bins` (bounds temporaries).
+_TWIDDLE_CHUNK = 1 << 20
 
 
 def check_fault_frequencies(fault_frequencies_hz, *, fs: float | None = None) -> dict[str, float]:
@@ -228,6 +239,62 @@ def _comb_lines(f0s, n_h, slip_tolerance, df_hz, native_df, n_bins, exclude_hz):
 def _ro(a):
     a.setflags(write=False)
     return a
+
+
+def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
+    """``|rfft(x, n=n_fft)[:n_bins]|`` without the zero-padded transform: the first bins of a long
+    zero-padded DFT from a few short ones.
+
+    With ``n_fft = D·M`` (``M >= x.size``) and bin ``k = D·q + r``,
+    ``X[k] = Σ_m x[m]·e^{−2πi·r·m/n_fft}·e^{−2πi·q·m/M}``: the bins of residue ``r`` are the
+    length-``M`` DFT of ``x`` twiddled by ``e^{−2πi·r·m/n_fft}``. ``x`` is real, so
+    ``X[n_fft − k] = conj X[k]``: residue ``D − r`` is residue ``r``'s DFT read backwards
+    (``|X_{D−r}[q]| = |X_r[M − 1 − q]|``), and only residues ``0 .. D/2`` are transformed. One
+    phase is held at a time (a complex array of ``M`` values instead of the ``n_fft`` real input
+    and ``n_fft/2`` complex output of ``rfft``). The same DFT, rounded differently: equal to the
+    padded ``rfft``'s magnitudes to ~1e-12 of the largest.
+
+    Parameters
+    ----------
+    x : (n,) float array
+    n_fft : int >= n
+        Length of the zero-padded DFT.
+    n_bins : int in [1, n_fft // 2 + 1]
+        How many bins from 0 to return.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    d = next((d for d in range(max(1, n_fft // max(n, 1)), 0, -1) if n_fft % d == 0), 1)
+    if d < 2:  # no shorter transform: the padded one itself
+        return np.abs(sfft.rfft(x, n=n_fft)[:n_bins])
+    m_len = n_fft // d
+    q_len = -(-n_bins // d)
+    out = np.empty(q_len * d)
+    out[0::d] = np.abs(sfft.rfft(x, n=m_len)[:q_len])
+    buf = np.empty(m_len, dtype=complex)
+    for r in range(1, d // 2 + 1):
+        for a in range(0, n, _TWIDDLE_CHUNK):
+            # r·m < n_fft for every m < n <= M: an angle of at most one turn
+            angle = np.arange(a, min(a + _TWIDDLE_CHUNK, n), dtype=float) * (-2.0 * np.pi * r / n_fft)
+            seg = buf[a:a + angle.size]
+            np.cos(angle, out=seg.real)
+            np.sin(angle, out=seg.imag)
+            seg *= x[a:a + angle.size]
+        buf[n:] = 0.0
+        spec = sfft.fft(buf, overwrite_x=True)
+        out[r::d] = np.abs(spec[:q_len])
+        if d - r != r:
+            out[d - r::d] = np.abs(spec[m_len - 1:m_len - 1 - q_len:-1]) if q_len < m_len else np.abs(
+                spec[::-1])
+        del spec
+    return out[:n_bins]
+
+
+def comb_reach_hz(f0s_and_harmonics, slip_tolerance: float, native_df_hz: float) -> float:
+    """Highest frequency :func:`harmonic_evidence` reads for combs ``[(f0, H), ...]``: the top of the
+    last harmonic's background window, ``H·f0·(1 + tol) + max(f0/2, 12·native_df) + native_df``."""
+    return max(h * f0 * (1.0 + slip_tolerance) + max(0.5 * f0, 12.0 * native_df_hz) + native_df_hz
+               for f0, h in f0s_and_harmonics)
 
 
 def harmonic_evidence(
@@ -563,14 +630,28 @@ def identify_fault(
     e2 -= e2.mean()
     win = np.hanning(n + 2)[1:-1]
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
-    spec = sfft.rfft(e2 * win, n=n_fft)
-    del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
-    # |spec| written over the spectrum's own real parts (element i is read before it is written), so
-    # the magnitude needs no second array of the padded length
-    ses = np.abs(spec, out=spec.real)
-    ses *= 2.0 / win.sum()
     df = fs / n_fft
     native_df = fs / n
+    e2 *= win
+    n_full = n_fft // 2 + 1
+    n_need = n_full
+    if n > BINS_ONLY_MIN_SAMPLES:
+        # the bins the fault combs and the shaft comb read, and the kept SES (figures)
+        combs = [(f, n_h) for f in ff.values()]
+        if shaft_speed_hz is not None:
+            combs.append((shaft_speed_hz, max(n_h, math.ceil(n_h * max(ff.values()) / shaft_speed_hz))))
+        reach_hz = max(comb_reach_hz(combs, tol, native_df), SES_KEEP_FAULT_MULTIPLE * max(ff.values()))
+        n_need = min(n_full, math.ceil(reach_hz / df) + 1 + BINS_MARGIN)
+    if n_need < n_full:
+        ses = padded_spectrum_bins(e2, n_fft, n_need)
+        del e2
+    else:
+        spec = sfft.rfft(e2, n=n_fft)
+        del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
+        # |spec| written over the spectrum's own real parts (element i is read before it is written),
+        # so the magnitude needs no second array of the padded length
+        ses = np.abs(spec, out=spec.real)
+    ses *= 2.0 / win.sum()
 
     def evidence(f0, exclude=()):
         return harmonic_evidence(

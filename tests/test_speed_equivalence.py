@@ -512,3 +512,65 @@ def test_bootstrap_sums_in_window_order_are_the_einsum_steps():
         ref = _bootstrap_gauss_newton_einsum(windows[draws].mean(axis=1), n, pulse, t_a, t_b)
         got = bootstrap._bootstrap_t_ab(windows, n, pulse, t_a, t_b, n_boot=n_boot, rng=trial)
         assert np.array_equal(got, ref, equal_nan=True)
+
+
+@pytest.mark.parametrize("n", [1000, 4097, 30011, 300000])
+def test_bins_only_padded_spectrum_is_the_padded_ffts_bins(n):
+    from scipy import fft as sfft
+
+    from diagnostics.faults import padded_spectrum_bins
+
+    rng = np.random.default_rng(n)
+    x = rng.standard_normal(n) ** 2 + np.cos(2 * np.pi * 0.013 * np.arange(n))
+    x = (x - x.mean()) * np.hanning(n + 2)[1:-1]
+    for factor in (8, 3, 1):  # 8: eight phases; 3: an odd count; 1: no shorter transform exists
+        n_fft = sfft.next_fast_len(factor * n, real=True)
+        ref = np.abs(sfft.rfft(x, n=n_fft))
+        for n_bins in (1, 2, 17, n_fft // 16 + 3, n_fft // 2 + 1):
+            got = padded_spectrum_bins(x, n_fft, n_bins)
+            assert got.shape == (n_bins,)
+            np.testing.assert_allclose(got, ref[:n_bins], rtol=1e-9, atol=1e-12 * ref.max())
+
+
+def test_a_long_records_fault_identification_from_the_bins_only_ses_is_the_full_ses_one(monkeypatch):
+    from diagnostics import faults
+
+    fs, n = 15360.0, 300000
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(14)
+    # bursts ringing at 3.5 kHz, 75.2 per second (an outer-race comb slightly off nominal), in noise
+    train = np.zeros(n)
+    train[np.rint(np.arange(0.003, t[-1], 1 / 75.2) * fs).astype(int)] = 3.0
+    ring = np.exp(-900 * t[:400]) * np.sin(2 * np.pi * 3500 * t[:400])
+    x = rng.standard_normal(n) + signal.fftconvolve(train, ring)[:n] + 0.3 * np.sin(2 * np.pi * 25.0 * t)
+    kw = dict(fault_frequencies_hz=ff, band_hz=(2500.0, 4500.0), shaft_speed_hz=25.0)
+    got = faults.identify_fault(x, fs, **kw)
+    assert got.ses.size < 0.2 * 4 * n  # only the bins the combs and the kept SES read were computed
+    monkeypatch.setattr(faults, "BINS_ONLY_MIN_SAMPLES", n)  # the whole padded FFT
+    ref = faults.identify_fault(x, fs, **kw)
+    assert got.fault_type == ref.fault_type == "outer_race"
+    assert got.frequency_hz == pytest.approx(ref.frequency_hz, rel=1e-12)
+    assert got.scores == pytest.approx(ref.scores, rel=1e-9)
+    assert got.shaft_score == pytest.approx(ref.shaft_score, rel=1e-9)
+    for k, lines in ref.harmonics.items():
+        for a, b in zip(got.harmonics[k], lines, strict=True):
+            assert (a.found_hz is None) == (b.found_hz is None)
+            if b.found_hz is not None:
+                assert a.found_hz == pytest.approx(b.found_hz, rel=1e-12)
+                assert a.ratio == pytest.approx(b.ratio, rel=1e-9)
+    assert np.array_equal(got.ses_frequencies_hz, ref.ses_frequencies_hz)
+    np.testing.assert_allclose(got.ses, ref.ses, rtol=1e-9, atol=1e-12 * ref.ses.max())
+
+
+def test_compact_windows_of_long_records_hold_the_windows_values(monkeypatch):
+    from diagnostics.events import passages
+
+    rng = np.random.default_rng(15)
+    y, x = rng.standard_normal(5000), rng.standard_normal(5000)
+    starts = np.sort(rng.uniform(-5.0, 4900.0, 60))
+    ref = passages._windows_of((y, x), starts, 90)
+    monkeypatch.setattr(passages, "COMPACT_WINDOWS_MIN_SAMPLES", 1000)
+    got = passages._windows_of((y, x), starts, 90)
+    for a, b in zip(got, ref, strict=True):
+        assert a.flags.c_contiguous and not b.flags.c_contiguous and np.array_equal(a, b)

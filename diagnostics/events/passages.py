@@ -137,6 +137,8 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
 #: Complex spectrum bins :func:`_windows_of` shifts at once: the passages of a long record come in
 #: blocks (each row is transformed alone either way), bounding the (passages × bins) temporaries.
 WINDOW_BLOCK = 1 << 19
+#: Records longer than this keep their passage windows as compact arrays (see :func:`_windows_of`).
+COMPACT_WINDOWS_MIN_SAMPLES = 1 << 18
 
 
 def _windows(y, starts, length, pad=16):
@@ -153,7 +155,11 @@ def _windows_of(ys, starts, length, pad=16):
     n_fft = sfft.next_fast_len(2 * span, real=True)
     n_bins = n_fft // 2 + 1
     padded = [np.pad(y, (span, span)) for y in ys]
-    out = [np.empty((starts.size, n_fft)) for _ in ys]
+    # a long record's windows are kept compact (only the window's samples of each transform: 2/5 of
+    # the memory, ~0.4 GB less at 10^7 samples); a shorter one's rows stay views into the whole
+    # inverse transforms, laid out as they always were
+    compact = ys[0].size > COMPACT_WINDOWS_MIN_SAMPLES
+    out = [np.empty((starts.size, length if compact else n_fft)) for _ in ys]
     step = max(1, WINDOW_BLOCK // n_bins)
     for a in range(0, starts.size, step):
         idx = (i[a:a + step] - pad + span)[:, None] + np.arange(span)[None, :]
@@ -161,9 +167,9 @@ def _windows_of(ys, starts, length, pad=16):
         for p, o in zip(padded, out, strict=True):
             spec = sfft.rfft(p[np.clip(idx, 0, p.size - 1)], n_fft, axis=1)
             spec *= shift
-            o[a:a + step] = sfft.irfft(spec, n_fft, axis=1)
-    # the rows are views into the whole inverse transforms, laid out as they always were
-    return [o[:, pad:pad + length] for o in out]
+            rows = sfft.irfft(spec, n_fft, axis=1)
+            o[a:a + step] = rows[:, pad:pad + length] if compact else rows
+    return out if compact else [o[:, pad:pad + length] for o in out]
 
 
 def _xcorr_lags(windows, ref, max_lag):
