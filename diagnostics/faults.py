@@ -658,7 +658,10 @@ def identify_fault(
             ses, df, f0, n_harmonics=n_h, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=exclude
         )
 
-    results = {k: evidence(f) for k, f in ff.items()}
+    # every type's comb in one pass (the lines are independent: each type's numbers are those of
+    # its own call, split off the (types, harmonics) arrays)
+    together = evidence(list(ff.values()))
+    results = {k: {key: v[i] for key, v in together.items()} for i, k in enumerate(ff)}
     n_keep = min(ses.size, math.ceil(SES_KEEP_FAULT_MULTIPLE * max(ff.values()) / df) + 1)
     scores = {k: float(r["score"]) for k, r in results.items()}
     explained: list[str] = []

@@ -215,6 +215,14 @@ def _runs(inside):
     return [np.arange(f, f + c) for f, c in zip(first.tolist(), count.tolist(), strict=True)]
 
 
+def _rss_stack(y, a, coef):
+    """``r @ r`` with ``r = y[i] − a[i] @ coef[i]`` for every i of a stack: batched ``matmul``, which
+    makes the same matrix-vector and dot products per matrix as one ``@`` each (checked in the tests
+    against the one-by-one forms)."""
+    r = y - np.matmul(a, coef[:, :, None])[:, :, 0]
+    return np.matmul(r[:, None, :], r[:, :, None])[:, 0, 0]
+
+
 def _lstsq_stack(a, b):
     """``np.linalg.lstsq(a[i], b[i])[0]`` for every i of a stack a (k, m, p), b (k, m) → (k, p).
 
@@ -259,13 +267,12 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
         full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
         c0_all = _lstsq_stack(base_all, ym_all)
         c1_all = _lstsq_stack(full_all, ym_all)
-        for j, i in enumerate(sel):
-            ym, base, full, c0, c1 = ym_all[j], base_all[j], full_all[j], c0_all[j], c1_all[j]
-            r0 = ym - base @ c0
-            r1 = ym - full @ c1
-            if np.sign(c1[2]) == sign:
-                shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
-                heights[i] = abs(c1[2])
+        rss0 = _rss_stack(ym_all, base_all, c0_all)
+        rss1 = _rss_stack(ym_all, full_all, c1_all)
+        ok = np.sign(c1_all[:, 2]) == sign
+        at = np.asarray(sel)[ok]
+        shares[at] = 1.0 - rss1[ok] / np.maximum(rss0[ok], 1e-300)
+        heights[at] = np.abs(c1_all[ok, 2])
     if not shares.any():
         return None, 0.0
     good = shares >= 0.5 * shares.max()
@@ -325,9 +332,8 @@ def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
         design = np.stack([pulse(nn - grid[sel][:, None]), pulse(nn - t_b)], axis=-1)
         yy = y[idx]
         coefs = _lstsq_stack(design, yy)
-        for j, i in enumerate(sel):
-            res = yy[j] - design[j] @ coefs[j]
-            fits[i] = (float(res @ res), coefs[j])
+        for j, (i, rss) in enumerate(zip(sel, _rss_stack(yy, design, coefs).tolist(), strict=True)):
+            fits[i] = (rss, coefs[j])
     best = (math.inf, None, 0.0)
     for t_a, m, (r, coef) in zip(grid, rows, fits, strict=True):
         a, b = coef[0], coef[1]
