@@ -31,6 +31,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._fftplans import release_fft_plans
 from diagnostics.faults import (
     _check_n_harmonics,
     _check_tolerance,
@@ -270,6 +271,8 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
             bands = np.where(mask, spec[idx], 0.0)
             env = sfft.ifft(bands, n=oversample * m, axis=-1)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
+        # a long record's rows each transform at their own lengths: their plans are not kept
+        release_fft_plans(n)
 
 
 @functools.lru_cache(maxsize=64)

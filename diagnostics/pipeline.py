@@ -8,12 +8,14 @@ none, are reported without a width.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from diagnostics._fftplans import release_fft_plans
 from diagnostics.denoise import RULES, wavelet_denoise
 from diagnostics.detection import DetectionSettings, detect_fault
 from diagnostics.events import EventSettings, locate_events
@@ -114,15 +116,20 @@ class DiagnosisPipeline:
         fs = vr.fs_hz
         ff = vr.fault_frequencies_hz
         sig = vr.signal
+        # a long record's transforms leave large FFT plans behind: released after each stage
+        release = functools.partial(release_fft_plans, sig.size)
+
         def identify(y):
             band = select_band(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
                                slip_tolerance=c.slip_tolerance)
             fid = identify_fault(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
                                  slip_tolerance=c.slip_tolerance, band_hz=band.band_hz,
                                  shaft_speed_hz=vr.shaft_speed_hz)
+            release()
             return band, fid
 
         pw = cepstrum_prewhiten(sig) if c.prewhiten in (True, "auto") else sig
+        release()
         stages["prewhitened"] = pw
         band, fid = identify(pw)
         if c.prewhiten == "auto" and fid.fault_type == "none":
@@ -138,6 +145,7 @@ class DiagnosisPipeline:
         detection = {}
         if c.detection is not None:
             det = detect_fault(sig, fs, fault_frequencies_hz=ff, settings=c.detection)
+            release()
             stages["detection"] = det
             named = fid.fault_type if fid.fault_type != "none" else det.strongest
             detection = dict(fault_statistic=det.statistics[named], fault_p_value=det.p_values[named],
@@ -178,6 +186,7 @@ class DiagnosisPipeline:
         except SignalError as exc:
             notes.append(f"entry/exit steps could not be fitted: {exc}")
             ev = None
+        release()
         w = None
         if ev is not None:
             stages["events"] = ev
@@ -189,6 +198,7 @@ class DiagnosisPipeline:
             # the step model gives no width: a transfer path may have turned the steps into ringing
             # bursts, whose timing the envelope path measures; it is chosen only when it sizes
             imp, iw = self._impact_width(sig, fs, fid.frequency_hz, vr, notes)
+            release()
             if imp is not None:
                 stages["impacts"] = imp
                 if iw.width_m is not None or w is None:

@@ -574,3 +574,29 @@ def test_compact_windows_of_long_records_hold_the_windows_values(monkeypatch):
     got = passages._windows_of((y, x), starts, 90)
     for a, b in zip(got, ref, strict=True):
         assert a.flags.c_contiguous and not b.flags.c_contiguous and np.array_equal(a, b)
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_released_fft_plans_give_their_memory_back_and_the_same_transforms():
+    import os
+
+    from scipy import fft as sfft
+
+    from diagnostics._fftplans import release_fft_plans
+
+    def rss_mib():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+    # a prime length (a Bluestein plan), complex (the complex plans), as the filter bank's envelopes
+    x = np.random.default_rng(16).standard_normal(1_000_003) + 0j
+    release_fft_plans()
+    before = rss_mib()
+    ref = sfft.fft(x)
+    ref_mib = ref.nbytes / 2**20
+    held = rss_mib() - before - ref_mib  # the plan kept in scipy.fft's cache
+    release_fft_plans(10)  # a short record: nothing is released
+    assert rss_mib() - before - ref_mib > 0.5 * held
+    release_fft_plans(1 << 20)
+    assert held > 20 and rss_mib() - before - ref_mib < 0.5 * held
+    assert np.array_equal(sfft.fft(x), ref)  # the rebuilt plan transforms alike
