@@ -25,7 +25,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from diagnostics._checks import as_signal, check_fs
-from diagnostics._fftplans import release_fft_plans
+from diagnostics._memory import release_memory
 from diagnostics.envelope import squared_envelope
 from diagnostics.filters import bandpass
 from spall_core.errors import ParameterError
@@ -628,7 +628,7 @@ def identify_fault(
         x = bandpass(x, fs, band_hz=band_hz)
     n = x.size
     e2 = squared_envelope(x)
-    release_fft_plans(n)
+    release_memory(n)
     e2 -= e2.mean()
     win = np.hanning(n + 2)[1:-1]
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
@@ -654,7 +654,7 @@ def identify_fault(
         # so the magnitude needs no second array of the padded length
         ses = np.abs(spec, out=spec.real)
     ses *= 2.0 / win.sum()
-    release_fft_plans(n)
+    release_memory(n)
 
     def evidence(f0, exclude=()):
         return harmonic_evidence(

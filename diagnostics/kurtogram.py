@@ -31,7 +31,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
-from diagnostics._fftplans import release_fft_plans
+from diagnostics._memory import release_memory
 from diagnostics.faults import (
     _check_n_harmonics,
     _check_tolerance,
@@ -272,12 +272,21 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
             env = sfft.ifft(bands, n=oversample * m, axis=-1)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
-        release_fft_plans(n)
+        release_memory(n)
+
+
+#: SES windows up to this length are cached (a long record's, up to its length, are not kept).
+HANN_CACHE_MAX = 1 << 18
+
+
+def _hann_inner(m):
+    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
+    (cached up to :data:`HANN_CACHE_MAX` points)."""
+    return _hann_inner_cached(m) if m <= HANN_CACHE_MAX else _hann_inner_cached.__wrapped__(m)
 
 
 @functools.lru_cache(maxsize=64)
-def _hann_inner(m):
-    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, cached read-only."""
+def _hann_inner_cached(m):
     win = np.hanning(m + 2)[1:-1]
     win.setflags(write=False)
     return win, win.sum()

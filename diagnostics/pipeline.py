@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from diagnostics._fftplans import release_fft_plans
+from diagnostics._memory import release_memory
 from diagnostics.denoise import RULES, wavelet_denoise
 from diagnostics.detection import DetectionSettings, detect_fault
 from diagnostics.events import EventSettings, locate_events
@@ -117,7 +117,7 @@ class DiagnosisPipeline:
         ff = vr.fault_frequencies_hz
         sig = vr.signal
         # a long record's transforms leave large FFT plans behind: released after each stage
-        release = functools.partial(release_fft_plans, sig.size)
+        release = functools.partial(release_memory, sig.size)
 
         def identify(y):
             band = select_band(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,

@@ -582,7 +582,7 @@ def test_released_fft_plans_give_their_memory_back_and_the_same_transforms():
 
     from scipy import fft as sfft
 
-    from diagnostics._fftplans import release_fft_plans
+    from diagnostics._memory import release_memory
 
     def rss_mib():
         with open("/proc/self/statm") as f:
@@ -590,13 +590,13 @@ def test_released_fft_plans_give_their_memory_back_and_the_same_transforms():
 
     # a prime length (a Bluestein plan), complex (the complex plans), as the filter bank's envelopes
     x = np.random.default_rng(16).standard_normal(1_000_003) + 0j
-    release_fft_plans()
+    release_memory()
     before = rss_mib()
     ref = sfft.fft(x)
     ref_mib = ref.nbytes / 2**20
     held = rss_mib() - before - ref_mib  # the plan kept in scipy.fft's cache
-    release_fft_plans(10)  # a short record: nothing is released
+    release_memory(10)  # a short record: nothing is released
     assert rss_mib() - before - ref_mib > 0.5 * held
-    release_fft_plans(1 << 20)
+    release_memory(1 << 20)
     assert held > 20 and rss_mib() - before - ref_mib < 0.5 * held
     assert np.array_equal(sfft.fft(x), ref)  # the rebuilt plan transforms alike

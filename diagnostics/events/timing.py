@@ -71,8 +71,18 @@ def timing_signal(x, fs, *, settings: EventSettings | None = None):
     y = np.zeros(n_fft)
     y[pad:pad + x.size] = x - x.mean()
     spec = sfft.rfft(y)
-    spec *= timing_filter_response(sfft.rfftfreq(n_fft), settings)
+    spec *= _response_cached(n_fft, tuple(settings.highpass_fractions), tuple(settings.lowpass_fractions))
     return sfft.irfft(spec, n_fft)[pad:pad + x.size]
+
+
+@functools.lru_cache(maxsize=16)
+def _response_cached(n_fft: int, hp: tuple, lp: tuple) -> np.ndarray:
+    """:func:`timing_filter_response` on the rfft grid of ``n_fft`` points (cached read-only: the same
+    few grids recur on every record of a machine, in two timing bands)."""
+    settings = EventSettings(highpass_fractions=hp, lowpass_fractions=lp, refine_highpass_fractions=None)
+    h = timing_filter_response(sfft.rfftfreq(n_fft), settings)
+    h.setflags(write=False)
+    return h
 
 
 @dataclass(frozen=True, eq=False)
