@@ -398,9 +398,9 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
     -----
     The lines' bins depend only on the grid and the combs, not on a matrix's length (a longer
     matrix only lets more lines pass the ``top_hz <= max_hz`` test), so every band of every matrix
-    is scored in one pass: each line's window and background bins gathered from all bands together,
-    one partial sort per line instead of one per line and matrix. Bins a matrix does not hold are
-    read clamped to its last bin, only for lines that ``max_hz`` marks unavailable anyway.
+    is scored in one pass: each line's window and background bins gathered from all the bands that
+    can use it, one partial sort per line instead of one per line and matrix. A line a band cannot
+    use (its background passes ``max_hz``) is not read there: it is unavailable whatever its bins.
     """
     f0s = np.atleast_1d(np.asarray(f0_hz, dtype=float))
     n_t, n_h = f0s.size, int(n_harmonics)
@@ -413,24 +413,30 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
         tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), float(native_df_hz),
         int(max(sizes)), ())
     flat = np.concatenate([np.asarray(s, dtype=float).ravel() for s in ses_rows])
-    # per band (all matrices in turn): where its bins start in ``flat`` and its last bin
+    # per band (all matrices in turn): where its bins start in ``flat``
     offsets = np.cumsum([0, *[c * s for c, s in zip(counts, sizes, strict=True)]])
     starts = np.concatenate([o + np.arange(c) * s for o, c, s in zip(offsets, counts, sizes, strict=False)])
-    last = np.repeat(np.asarray(sizes) - 1, counts)
     max_hz = np.repeat(np.asarray(max_hz_rows, dtype=float), counts)
-    seg = flat[starts[:, None, None] + np.minimum(widx[None], last[:, None, None])]
-    seg = np.where(wmask, seg, -np.inf)  # (bands, L, W), as _window_peaks gathers it
-    interior = seg[..., 1:-1]
-    is_max = (interior >= seg[..., :-2]) & (interior > seg[..., 2:]) & wmask[:, 2:]
-    peak = np.where(is_max, interior, -np.inf).max(axis=-1)
-    peak = np.where(np.isfinite(peak), peak, 0.0)
-    med = np.empty_like(peak)
+    usable = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None])  # (bands, L)
+    # only the (band, line) pairs a band can use are read (the others are marked unavailable
+    # whatever is read there: a fine row's narrow bands hold few of a long record's lines)
+    band_of, line_of = np.nonzero(usable)
+    seg = np.where(wmask[line_of], flat[starts[band_of, None] + widx[line_of]], -np.inf)  # (pairs, W)
+    interior = seg[:, 1:-1]
+    is_max = (interior >= seg[:, :-2]) & (interior > seg[:, 2:]) & wmask[line_of, 2:]
+    top = np.where(is_max, interior, -np.inf).max(axis=-1, initial=-np.inf)
+    peak = np.zeros(usable.shape)
+    peak[band_of, line_of] = np.where(np.isfinite(top), top, 0.0)
+    med = np.zeros_like(peak)
     for i, r in enumerate(bg_idx):
+        rows = np.flatnonzero(usable[:, i])
+        if rows.size == 0:
+            continue
         k = r.size
         mid = ((k - 1) // 2, k // 2)
-        part = np.partition(flat[starts[:, None] + np.minimum(r[None, :], last[:, None])], mid, axis=-1)
-        med[:, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
-    ok = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None]) & (med > 0)
+        part = np.partition(flat[starts[rows, None] + r[None, :]], mid, axis=-1)
+        med[rows, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+    ok = usable & (med > 0)
     rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
     lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan).reshape(-1, n_t, n_h)
     score, available = _fisher_log10_sf(lp), np.isfinite(lp)
