@@ -16,6 +16,7 @@ Fisher's method (``−2 Σ ln p ~ χ²(2H)``). The score is ``−log10`` of the 
 from __future__ import annotations
 
 import functools
+import itertools
 import logging
 import math
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._memory import release_memory
 from diagnostics.envelope import squared_envelope
 from diagnostics.filters import bandpass
 from spall_core.errors import ParameterError
@@ -34,6 +36,7 @@ __all__ = [
     "HarmonicLine",
     "check_fault_frequencies",
     "harmonic_evidence",
+    "harmonic_scores_rows",
     "identify_fault",
 ]
 
@@ -48,6 +51,17 @@ _LN2 = math.log(2.0)
 _SHAFT_MARGIN = 2.0
 #: The SES a FaultIdentification keeps reaches this multiple of the highest fault frequency.
 SES_KEEP_FAULT_MULTIPLE = 10.0
+#: Records longer than this get only the SES bins the combs and the kept SES read, computed in
+#: chunks (:func:`padded_spectrum_bins`), instead of the whole zero-padded FFT — that FFT (an 8·N
+#: real input and a 4·N complex output) was the memory peak of a long record's diagnosis (≈ 1.3 GB at
+#: 10⁷ samples). Up to this length (the rigs' 8192-point records, HIT-SM's 262,144) the SES is the
+#: whole FFT's, bit for bit; above it the bins agree with it to ~1e-12 of the spectrum's peak.
+BINS_ONLY_MIN_SAMPLES = 1 << 18
+#: Bins kept beyond the last one a comb's background reaches: a line is usable only while its
+#: background ends at least one bin before the array's end (``bhi + 1 < n_bins``).
+BINS_MARGIN = 4
+#: Samples of the twiddled input built at once in :func:`padded_spectrum_bins` (bounds temporaries).
+_TWIDDLE_CHUNK = 1 << 20
 
 
 def check_fault_frequencies(fault_frequencies_hz, *, fs: float | None = None) -> dict[str, float]:
@@ -228,6 +242,62 @@ def _ro(a):
     return a
 
 
+def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
+    """``|rfft(x, n=n_fft)[:n_bins]|`` without the zero-padded transform: the first bins of a long
+    zero-padded DFT from a few short ones.
+
+    With ``n_fft = D·M`` (``M >= x.size``) and bin ``k = D·q + r``,
+    ``X[k] = Σ_m x[m]·e^{−2πi·r·m/n_fft}·e^{−2πi·q·m/M}``: the bins of residue ``r`` are the
+    length-``M`` DFT of ``x`` twiddled by ``e^{−2πi·r·m/n_fft}``. ``x`` is real, so
+    ``X[n_fft − k] = conj X[k]``: residue ``D − r`` is residue ``r``'s DFT read backwards
+    (``|X_{D−r}[q]| = |X_r[M − 1 − q]|``), and only residues ``0 .. D/2`` are transformed. One
+    phase is held at a time (a complex array of ``M`` values instead of the ``n_fft`` real input
+    and ``n_fft/2`` complex output of ``rfft``). The same DFT, rounded differently: equal to the
+    padded ``rfft``'s magnitudes to ~1e-12 of the largest.
+
+    Parameters
+    ----------
+    x : (n,) float array
+    n_fft : int >= n
+        Length of the zero-padded DFT.
+    n_bins : int in [1, n_fft // 2 + 1]
+        How many bins from 0 to return.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    d = next((d for d in range(max(1, n_fft // max(n, 1)), 0, -1) if n_fft % d == 0), 1)
+    if d < 2:  # no shorter transform: the padded one itself
+        return np.abs(sfft.rfft(x, n=n_fft)[:n_bins])
+    m_len = n_fft // d
+    q_len = -(-n_bins // d)
+    out = np.empty(q_len * d)
+    out[0::d] = np.abs(sfft.rfft(x, n=m_len)[:q_len])
+    buf = np.empty(m_len, dtype=complex)
+    for r in range(1, d // 2 + 1):
+        for a in range(0, n, _TWIDDLE_CHUNK):
+            # r·m < n_fft for every m < n <= M: an angle of at most one turn
+            angle = np.arange(a, min(a + _TWIDDLE_CHUNK, n), dtype=float) * (-2.0 * np.pi * r / n_fft)
+            seg = buf[a:a + angle.size]
+            np.cos(angle, out=seg.real)
+            np.sin(angle, out=seg.imag)
+            seg *= x[a:a + angle.size]
+        buf[n:] = 0.0
+        spec = sfft.fft(buf, overwrite_x=True)
+        out[r::d] = np.abs(spec[:q_len])
+        if d - r != r:
+            out[d - r::d] = np.abs(spec[m_len - 1:m_len - 1 - q_len:-1]) if q_len < m_len else np.abs(
+                spec[::-1])
+        del spec
+    return out[:n_bins]
+
+
+def comb_reach_hz(f0s_and_harmonics, slip_tolerance: float, native_df_hz: float) -> float:
+    """Highest frequency :func:`harmonic_evidence` reads for combs ``[(f0, H), ...]``: the top of the
+    last harmonic's background window, ``H·f0·(1 + tol) + max(f0/2, 12·native_df) + native_df``."""
+    return max(h * f0 * (1.0 + slip_tolerance) + max(0.5 * f0, 12.0 * native_df_hz) + native_df_hz
+               for f0, h in f0s_and_harmonics)
+
+
 def harmonic_evidence(
     ses, df_hz, f0_hz, *, n_harmonics, slip_tolerance, native_df_hz=None, max_hz=None, exclude_hz=()
 ):
@@ -302,6 +372,76 @@ def harmonic_evidence(
     if scalar:
         out = {key: v[..., 0, :] if v.ndim == len(shape) else v[..., 0] for key, v in out.items()}
     return out
+
+
+def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance, native_df_hz, max_hz_rows):
+    """``score`` and ``available`` of :func:`harmonic_evidence` for several SES matrices of different
+    lengths at once (the rows of a kurtogram: bands × bins, the bins halving from row to row).
+
+    Parameters
+    ----------
+    ses_rows : sequence of ndarray, shapes (bands_r, n_bins_r)
+        SES magnitudes, all on the grid ``k·df_hz``.
+    df_hz, f0_hz, n_harmonics, slip_tolerance, native_df_hz
+        As for :func:`harmonic_evidence` (``f0_hz`` a sequence of T frequencies).
+    max_hz_rows : sequence of float
+        Highest usable frequency of each matrix; it must stay below ``(n_bins_r − 2)·df_hz`` (a
+        band's SES reaches its band width, and 0.9 of it is used), so that every line it allows
+        lies inside the matrix.
+
+    Returns
+    -------
+    list of (score (bands_r, T), available (bands_r, T, H)), one per matrix, equal to those of
+    ``harmonic_evidence(ses_rows[r], ..., max_hz=max_hz_rows[r])`` bit for bit.
+
+    Notes
+    -----
+    The lines' bins depend only on the grid and the combs, not on a matrix's length (a longer
+    matrix only lets more lines pass the ``top_hz <= max_hz`` test), so every band of every matrix
+    is scored in one pass: each line's window and background bins gathered from all the bands that
+    can use it, one partial sort per line instead of one per line and matrix. A line a band cannot
+    use (its background passes ``max_hz``) is not read there: it is unavailable whatever its bins.
+    """
+    f0s = np.atleast_1d(np.asarray(f0_hz, dtype=float))
+    n_t, n_h = f0s.size, int(n_harmonics)
+    sizes = [s.shape[-1] for s in ses_rows]
+    counts = [s.shape[0] for s in ses_rows]
+    for s, m in zip(sizes, max_hz_rows, strict=True):
+        if not m <= (s - 2) * df_hz:
+            raise ParameterError(f"max_hz={m!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
+    widx, wmask, bg_idx, line_ok, w_eff, top_hz = _comb_lines(
+        tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), float(native_df_hz),
+        int(max(sizes)), ())
+    flat = np.concatenate([np.asarray(s, dtype=float).ravel() for s in ses_rows])
+    # per band (all matrices in turn): where its bins start in ``flat``
+    offsets = np.cumsum([0, *[c * s for c, s in zip(counts, sizes, strict=True)]])
+    starts = np.concatenate([o + np.arange(c) * s for o, c, s in zip(offsets, counts, sizes, strict=False)])
+    max_hz = np.repeat(np.asarray(max_hz_rows, dtype=float), counts)
+    usable = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None])  # (bands, L)
+    # only the (band, line) pairs a band can use are read (the others are marked unavailable
+    # whatever is read there: a fine row's narrow bands hold few of a long record's lines)
+    band_of, line_of = np.nonzero(usable)
+    seg = np.where(wmask[line_of], flat[starts[band_of, None] + widx[line_of]], -np.inf)  # (pairs, W)
+    interior = seg[:, 1:-1]
+    is_max = (interior >= seg[:, :-2]) & (interior > seg[:, 2:]) & wmask[line_of, 2:]
+    top = np.where(is_max, interior, -np.inf).max(axis=-1, initial=-np.inf)
+    peak = np.zeros(usable.shape)
+    peak[band_of, line_of] = np.where(np.isfinite(top), top, 0.0)
+    med = np.zeros_like(peak)
+    for i, r in enumerate(bg_idx):
+        rows = np.flatnonzero(usable[:, i])
+        if rows.size == 0:
+            continue
+        k = r.size
+        mid = ((k - 1) // 2, k // 2)
+        part = np.partition(flat[starts[rows, None] + r[None, :]], mid, axis=-1)
+        med[rows, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+    ok = usable & (med > 0)
+    rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
+    lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan).reshape(-1, n_t, n_h)
+    score, available = _fisher_log10_sf(lp), np.isfinite(lp)
+    edges = np.cumsum([0, *counts])
+    return [(score[a:b], available[a:b]) for a, b in itertools.pairwise(edges)]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -494,24 +634,43 @@ def identify_fault(
         x = bandpass(x, fs, band_hz=band_hz)
     n = x.size
     e2 = squared_envelope(x)
+    release_memory(n)
     e2 -= e2.mean()
     win = np.hanning(n + 2)[1:-1]
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
-    spec = sfft.rfft(e2 * win, n=n_fft)
-    del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
-    # |spec| written over the spectrum's own real parts (element i is read before it is written), so
-    # the magnitude needs no second array of the padded length
-    ses = np.abs(spec, out=spec.real)
-    ses *= 2.0 / win.sum()
     df = fs / n_fft
     native_df = fs / n
+    e2 *= win
+    n_full = n_fft // 2 + 1
+    n_need = n_full
+    if n > BINS_ONLY_MIN_SAMPLES:
+        # the bins the fault combs and the shaft comb read, and the kept SES (figures)
+        combs = [(f, n_h) for f in ff.values()]
+        if shaft_speed_hz is not None:
+            combs.append((shaft_speed_hz, max(n_h, math.ceil(n_h * max(ff.values()) / shaft_speed_hz))))
+        reach_hz = max(comb_reach_hz(combs, tol, native_df), SES_KEEP_FAULT_MULTIPLE * max(ff.values()))
+        n_need = min(n_full, math.ceil(reach_hz / df) + 1 + BINS_MARGIN)
+    if n_need < n_full:
+        ses = padded_spectrum_bins(e2, n_fft, n_need)
+        del e2
+    else:
+        spec = sfft.rfft(e2, n=n_fft)
+        del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
+        # |spec| written over the spectrum's own real parts (element i is read before it is written),
+        # so the magnitude needs no second array of the padded length
+        ses = np.abs(spec, out=spec.real)
+    ses *= 2.0 / win.sum()
+    release_memory(n)
 
     def evidence(f0, exclude=()):
         return harmonic_evidence(
             ses, df, f0, n_harmonics=n_h, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=exclude
         )
 
-    results = {k: evidence(f) for k, f in ff.items()}
+    # every type's comb in one pass (the lines are independent: each type's numbers are those of
+    # its own call, split off the (types, harmonics) arrays)
+    together = evidence(list(ff.values()))
+    results = {k: {key: v[i] for key, v in together.items()} for i, k in enumerate(ff)}
     n_keep = min(ses.size, math.ceil(SES_KEEP_FAULT_MULTIPLE * max(ff.values()) / df) + 1)
     scores = {k: float(r["score"]) for k, r in results.items()}
     explained: list[str] = []

@@ -31,11 +31,13 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._memory import release_memory
 from diagnostics.faults import (
     _check_n_harmonics,
     _check_tolerance,
     check_fault_frequencies,
     harmonic_evidence,
+    harmonic_scores_rows,
 )
 from spall_core.errors import ParameterError
 
@@ -269,11 +271,22 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
             bands = np.where(mask, spec[idx], 0.0)
             env = sfft.ifft(bands, n=oversample * m, axis=-1)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
+        # a long record's rows each transform at their own lengths: their plans are not kept
+        release_memory(n)
+
+
+#: SES windows up to this length are cached (a long record's, up to its length, are not kept).
+HANN_CACHE_MAX = 1 << 18
+
+
+def _hann_inner(m):
+    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
+    (cached up to :data:`HANN_CACHE_MAX` points)."""
+    return _hann_inner_cached(m) if m <= HANN_CACHE_MAX else _hann_inner_cached.__wrapped__(m)
 
 
 @functools.lru_cache(maxsize=64)
-def _hann_inner(m):
-    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, cached read-only."""
+def _hann_inner_cached(m):
     win = np.hanning(m + 2)[1:-1]
     win.setflags(write=False)
     return win, win.sum()
@@ -504,6 +517,10 @@ def select_band(
     n_levels = _check_levels(n_levels, n)
     native_df = fs / n
     rows_out, row_scores, row_types = [], [], []
+    # the rows of a record up to CACHED_BANK_SAMPLES are scored together once all are known (the same
+    # scores: harmonic_scores_rows); a longer record's rows one at a time (bounded memory)
+    together = n <= CACHED_BANK_SAMPLES
+    pending = []
     if ff is not None:
         kinds = np.array(list(ff), dtype=object)
         f0s = np.array(list(ff.values()))
@@ -523,6 +540,11 @@ def select_band(
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         ses = np.abs(sfft.rfft(e2 * win, axis=-1)) * (2.0 / win_sum)
+        if together and 0.9 * width <= (ses.shape[-1] - 2) * native_df:
+            pending.append((len(row_scores), ses, 0.9 * width, fits))
+            row_scores.append(None)
+            row_types.append(None)
+            continue
         ev = harmonic_evidence(
             ses,
             native_df,
@@ -539,6 +561,19 @@ def select_band(
         best_type = np.where(best > 0, kinds[fits][k], "")
         row_scores.append(best)
         row_types.append(best_type)
+    if pending:
+        scored = harmonic_scores_rows([p[1] for p in pending], native_df, f0s, n_harmonics=n_h,
+                                      slip_tolerance=tol, native_df_hz=native_df,
+                                      max_hz_rows=[p[2] for p in pending])
+        for (r, _, _, fits), (score, available) in zip(pending, scored, strict=True):
+            # the types too wide for the band take no part (-inf: argmax picks among the others, in
+            # their order, as when only they were scored)
+            sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
+            sc[:, ~fits] = -np.inf
+            k = np.argmax(sc, axis=-1)
+            best = sc[np.arange(sc.shape[0]), k]
+            row_scores[r] = best
+            row_types[r] = np.where(best > 0, kinds[k], "")
     kg = _assemble(fs, n, n_levels, _whole_rows(rows_out))
     width = kg.band_hi_hz - kg.band_lo_hz
 

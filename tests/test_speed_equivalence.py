@@ -10,6 +10,7 @@ from diagnostics.events.resonance import welch_psd
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import N_PULSE_FREQUENCIES, lowpass_step, step_pulse, timing_filter_response
 from diagnostics.filters import butter_sos
+from spall_core.errors import ParameterError
 
 
 @pytest.mark.parametrize("n", [64, 65, 1000, 8192, 8193, 65536])
@@ -373,3 +374,229 @@ def test_comb_statistic_by_blocks_is_the_one_padded_matrix(monkeypatch, block):
     assert np.array_equal(np.concatenate([p[1] for p in parts]), score)
     amp_blocks = np.concatenate([p[2] for p in parts])
     assert np.array_equal(np.where(avail, amp_blocks, 0.0), np.where(avail, amp, 0.0))
+
+
+def test_pulse_and_slope_read_together_are_the_separate_reads():
+    for p in (step_pulse(EventSettings()), lowpass_step(EventSettings())):
+        rng = np.random.default_rng(8)
+        # inside, outside and on the table's ends, in 1-, 2- and 3-D
+        t = np.r_[rng.uniform(-45.0, 45.0, 500), p.tau[0], p.tau[-1], p.tau[-2], -1e9, 1e9, np.nan]
+        for shape in [(t.size,), (t.size // 7, 7), (t.size // 14, 2, 7)]:
+            tt = t[: int(np.prod(shape))].reshape(shape)
+            value, slope = p.with_derivative(tt)
+            assert np.array_equal(value, p(tt)) and np.array_equal(slope, p.derivative(tt))
+            # the plain interpolation as it was
+            idx = (tt - p.tau[0]) / p.step
+            i0 = np.floor(idx)
+            inside = (i0 >= 0) & (i0 < p.tau.size - 1)
+            i0 = np.where(inside, i0, 0).astype(int)
+            fr = idx - i0
+            ref = np.where(inside, p.value[i0] * (1.0 - fr) + p.value[i0 + 1] * fr, 0.0)
+            assert np.array_equal(value, ref)
+
+
+def test_pair_columns_and_single_lstsq_are_the_plain_forms():
+    from diagnostics.events.fit import _lstsq1, _pair_columns
+
+    pulse = step_pulse(EventSettings())
+    n = np.arange(30.0, 75.0)
+    rng = np.random.default_rng(9)
+    for t_a, t_b in [(41.3, 52.9), (40.0, 60.0), (np.float64(44.125), 47.5)]:
+        design, slope_a, slope_b = _pair_columns(pulse, n, t_a, t_b)
+        assert np.array_equal(design, np.column_stack([pulse(n - t_a), pulse(n - t_b)]))
+        assert np.array_equal(slope_a, pulse.derivative(n - t_a))
+        assert np.array_equal(slope_b, pulse.derivative(n - t_b))
+        y = rng.normal(size=n.size)
+        assert np.array_equal(_lstsq1(design, y), np.linalg.lstsq(design, y, rcond=None)[0])
+
+
+@pytest.mark.parametrize("axis", [-1, 0])
+def test_sosfiltfilt_with_cached_initial_conditions_is_scipys(axis):
+    from diagnostics.filters import sosfiltfilt
+
+    rng = np.random.default_rng(10)
+    x = rng.standard_normal((300, 4)) if axis == 0 else rng.standard_normal((3, 500))
+    for sos in (butter_sos(4, (0.05, 0.8), "bandpass"), butter_sos(2, 0.03, "highpass"),
+                butter_sos(4, 3000.0, "lowpass", 15360.0)):
+        for padlen in (None, 0, 7):
+            ref = signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)
+            assert np.array_equal(sosfiltfilt(sos, x, axis=axis, padlen=padlen), ref)
+            assert np.array_equal(sosfiltfilt(sos, x, axis=axis, padlen=padlen), ref)  # from the cache
+    with pytest.raises(ValueError):  # scipy's own check of a record shorter than the padding
+        sosfiltfilt(butter_sos(4, (0.05, 0.8), "bandpass"), np.ones(20))
+
+
+def test_window_runs_are_the_rows_flatnonzero():
+    from diagnostics.events.fit import _runs
+
+    n = np.arange(80, dtype=float)
+    grid = np.r_[np.arange(-9.0, 90.0, 0.25), 3.0, 79.5]
+    for lo, hi in [(6.0, 2.0), (12.0, 12.0), (0.1, 0.1)]:
+        inside = (n[None, :] > grid[:, None] - lo) & (n[None, :] < grid[:, None] + hi)
+        got = _runs(inside)
+        assert len(got) == grid.size
+        assert all(np.array_equal(g, np.flatnonzero(r)) for g, r in zip(got, inside, strict=True))
+
+
+def test_kurtogram_rows_scored_together_are_scored_one_by_one():
+    from diagnostics.faults import harmonic_evidence, harmonic_scores_rows
+
+    rng = np.random.default_rng(12)
+    f0s = np.array([75.3, 124.1, 96.5, 9.4])
+    for trial in range(6):
+        df = 15360.0 / 8192 * (1 + trial % 3)
+        rows, max_hz = [], []
+        for level in range(7):  # bands x bins as a kurtogram's rows: bins halving as bands double
+            m = 4096 >> level
+            ses = rng.rayleigh(1.0, (2**level, m + 1))
+            if trial % 2:  # exact ties, and a comb in some bands
+                ses = np.round(ses, 1)
+                lines = f0s[0] * np.arange(1, 4)
+                ses[:, np.rint(lines[lines < m * df] / df).astype(int)] += 9.0
+            rows.append(ses)
+            max_hz.append(0.9 * m * df)
+        got = harmonic_scores_rows(rows, df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                                   max_hz_rows=max_hz)
+        for ses, mx, (score, available) in zip(rows, max_hz, got, strict=True):
+            ref = harmonic_evidence(ses, df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                                    max_hz=mx)
+            assert np.array_equal(score, ref["score"]) and np.array_equal(available, ref["available"])
+    with pytest.raises(ParameterError):  # lines past the end of a row would be read
+        harmonic_scores_rows([rows[-1]], df, f0s, n_harmonics=3, slip_tolerance=0.02, native_df_hz=df,
+                             max_hz_rows=[rows[-1].shape[1] * df])
+
+
+@pytest.mark.parametrize("n", [8192, 20000])
+def test_band_selection_with_rows_scored_together_is_the_row_by_row_selection(monkeypatch, n):
+    from diagnostics import kurtogram
+
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    for seed in range(3):
+        x = _record(n, seed=seed) if seed < 2 else np.random.default_rng(seed).standard_normal(n)
+        ref = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+        monkeypatch.setattr(kurtogram, "CACHED_BANK_SAMPLES", 64)  # every row on its own, as before
+        got = kurtogram.select_band(x, 15360.0, fault_frequencies_hz=ff)
+        monkeypatch.undo()
+        assert got.to_dict() == ref.to_dict()
+
+
+def _bootstrap_gauss_newton_einsum(tpl, n, pulse, t_a, t_b, n_iter=3):
+    # diagnostics.events.bootstrap's Gauss-Newton steps as they were: einsum over (replicates, width, k)
+    ta, tb = np.full(tpl.shape[0], float(t_a)), np.full(tpl.shape[0], float(t_b))
+    for _ in range(n_iter):
+        pa, pb = pulse(n[None, :] - ta[:, None]), pulse(n[None, :] - tb[:, None])
+        da, db = pulse.derivative(n[None, :] - ta[:, None]), pulse.derivative(n[None, :] - tb[:, None])
+        d = np.stack([pa, pb], axis=2)
+        coef = np.linalg.solve(np.einsum("bwi,bwj->bij", d, d) + 1e-12 * np.eye(2),
+                               np.einsum("bwi,bw->bi", d, tpl)[..., None])[..., 0]
+        resid = tpl - np.einsum("bwi,bi->bw", d, coef)
+        jac = np.stack([pa, pb, -coef[:, :1] * da, -coef[:, 1:] * db], axis=2)
+        jtj = np.einsum("bwi,bwj->bij", jac, jac) + 1e-12 * np.eye(4)
+        step = np.linalg.solve(jtj, np.einsum("bwi,bw->bi", jac, resid)[..., None])[..., 0]
+        scale = np.minimum(1.0, 1.0 / np.maximum(np.abs(step[:, 2:]).max(axis=1), 1e-12))
+        ta, tb = ta + scale * step[:, 2], tb + scale * step[:, 3]
+    return tb - ta
+
+
+def test_bootstrap_sums_in_window_order_are_the_einsum_steps():
+    from diagnostics.events import bootstrap
+
+    pulse = step_pulse(EventSettings())
+    rng = np.random.default_rng(13)
+    for trial in range(60):
+        w, k, n_boot = int(rng.integers(8, 90)), int(rng.integers(3, 60)), int(rng.choice([2, 3, 50, 200]))
+        n = np.arange(40, 40 + w, dtype=float)
+        t_a, t_b = 40 + rng.uniform(3, w / 2), 40 + rng.uniform(w / 2, w - 3)
+        windows = rng.uniform(0.001, 0.5) * rng.normal(size=(k, w)) + pulse(n - t_a) - 0.8 * pulse(n - t_b)
+        draws = np.random.default_rng(trial).integers(0, k, size=(n_boot, k))
+        ref = _bootstrap_gauss_newton_einsum(windows[draws].mean(axis=1), n, pulse, t_a, t_b)
+        got = bootstrap._bootstrap_t_ab(windows, n, pulse, t_a, t_b, n_boot=n_boot, rng=trial)
+        assert np.array_equal(got, ref, equal_nan=True)
+
+
+@pytest.mark.parametrize("n", [1000, 4097, 30011, 300000])
+def test_bins_only_padded_spectrum_is_the_padded_ffts_bins(n):
+    from scipy import fft as sfft
+
+    from diagnostics.faults import padded_spectrum_bins
+
+    rng = np.random.default_rng(n)
+    x = rng.standard_normal(n) ** 2 + np.cos(2 * np.pi * 0.013 * np.arange(n))
+    x = (x - x.mean()) * np.hanning(n + 2)[1:-1]
+    for factor in (8, 3, 1):  # 8: eight phases; 3: an odd count; 1: no shorter transform exists
+        n_fft = sfft.next_fast_len(factor * n, real=True)
+        ref = np.abs(sfft.rfft(x, n=n_fft))
+        for n_bins in (1, 2, 17, n_fft // 16 + 3, n_fft // 2 + 1):
+            got = padded_spectrum_bins(x, n_fft, n_bins)
+            assert got.shape == (n_bins,)
+            np.testing.assert_allclose(got, ref[:n_bins], rtol=1e-9, atol=1e-12 * ref.max())
+
+
+def test_a_long_records_fault_identification_from_the_bins_only_ses_is_the_full_ses_one(monkeypatch):
+    from diagnostics import faults
+
+    fs, n = 15360.0, 300000
+    ff = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(14)
+    # bursts ringing at 3.5 kHz, 75.2 per second (an outer-race comb slightly off nominal), in noise
+    train = np.zeros(n)
+    train[np.rint(np.arange(0.003, t[-1], 1 / 75.2) * fs).astype(int)] = 3.0
+    ring = np.exp(-900 * t[:400]) * np.sin(2 * np.pi * 3500 * t[:400])
+    x = rng.standard_normal(n) + signal.fftconvolve(train, ring)[:n] + 0.3 * np.sin(2 * np.pi * 25.0 * t)
+    kw = dict(fault_frequencies_hz=ff, band_hz=(2500.0, 4500.0), shaft_speed_hz=25.0)
+    got = faults.identify_fault(x, fs, **kw)
+    assert got.ses.size < 0.2 * 4 * n  # only the bins the combs and the kept SES read were computed
+    monkeypatch.setattr(faults, "BINS_ONLY_MIN_SAMPLES", n)  # the whole padded FFT
+    ref = faults.identify_fault(x, fs, **kw)
+    assert got.fault_type == ref.fault_type == "outer_race"
+    assert got.frequency_hz == pytest.approx(ref.frequency_hz, rel=1e-12)
+    assert got.scores == pytest.approx(ref.scores, rel=1e-9)
+    assert got.shaft_score == pytest.approx(ref.shaft_score, rel=1e-9)
+    for k, lines in ref.harmonics.items():
+        for a, b in zip(got.harmonics[k], lines, strict=True):
+            assert (a.found_hz is None) == (b.found_hz is None)
+            if b.found_hz is not None:
+                assert a.found_hz == pytest.approx(b.found_hz, rel=1e-12)
+                assert a.ratio == pytest.approx(b.ratio, rel=1e-9)
+    assert np.array_equal(got.ses_frequencies_hz, ref.ses_frequencies_hz)
+    np.testing.assert_allclose(got.ses, ref.ses, rtol=1e-9, atol=1e-12 * ref.ses.max())
+
+
+def test_compact_windows_of_long_records_hold_the_windows_values(monkeypatch):
+    from diagnostics.events import passages
+
+    rng = np.random.default_rng(15)
+    y, x = rng.standard_normal(5000), rng.standard_normal(5000)
+    starts = np.sort(rng.uniform(-5.0, 4900.0, 60))
+    ref = passages._windows_of((y, x), starts, 90)
+    monkeypatch.setattr(passages, "COMPACT_WINDOWS_MIN_SAMPLES", 1000)
+    got = passages._windows_of((y, x), starts, 90)
+    for a, b in zip(got, ref, strict=True):
+        assert a.flags.c_contiguous and not b.flags.c_contiguous and np.array_equal(a, b)
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/proc/self/statm"), reason="needs Linux /proc")
+def test_released_fft_plans_give_their_memory_back_and_the_same_transforms():
+    import os
+
+    from scipy import fft as sfft
+
+    from diagnostics._memory import release_memory
+
+    def rss_mib():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+    # a prime length (a Bluestein plan), complex (the complex plans), as the filter bank's envelopes
+    x = np.random.default_rng(16).standard_normal(1_000_003) + 0j
+    release_memory()
+    before = rss_mib()
+    ref = sfft.fft(x)
+    ref_mib = ref.nbytes / 2**20
+    held = rss_mib() - before - ref_mib  # the plan kept in scipy.fft's cache
+    release_memory(10)  # a short record: nothing is released
+    assert rss_mib() - before - ref_mib > 0.5 * held
+    release_memory(1 << 20)
+    assert held > 20 and rss_mib() - before - ref_mib < 0.5 * held
+    assert np.array_equal(sfft.fft(x), ref)  # the rebuilt plan transforms alike
