@@ -220,13 +220,12 @@ class DiagnosisPipeline:
         stages["width"] = w
         if w.method in ENVELOPE_METHODS:
             imp = stages["impacts"]
-            # passages carry located events only when the path found entry and exit (the echo's
-            # entries lie one delay before each exit)
-            entries = imp.t_exit_s - w.t_ab_s if w.method == "impact_echo" else imp.t_entry_s
-            passages = () if not math.isfinite(w.t_ab_s) or entries.size != imp.t_exit_s.size else tuple(
+            # passages carry located events only when an estimator found entry and exit: each entry
+            # lies one T before its exit (the onset reading's and the echo's alike)
+            passages = () if not math.isfinite(w.t_ab_s) else tuple(
                 Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(b - a),
                         jump_entry=float("nan"), jump_exit=float("nan"), inlier=True)
-                for a, b in zip(entries, imp.t_exit_s, strict=True))
+                for a, b in zip(imp.t_exit_s - w.t_ab_s, imp.t_exit_s, strict=True))
         else:
             passages = tuple(
                 Passage(t_entry_s=float(a), t_exit_s=float(b), t_ab_s=float(t), jump_entry=float(ja),

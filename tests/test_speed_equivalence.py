@@ -208,6 +208,8 @@ def test_stacked_least_squares_are_lstsq_bit_for_bit():
 
 def _onset_scan_one_by_one(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_height=0.25):
     # diagnostics.events.fit._onset_scan as it was: two lstsq calls per onset
+    from diagnostics.events.fit import _first_onset
+
     shares, heights = np.zeros(len(grid)), np.zeros(len(grid))
     for i, t in enumerate(grid):
         m = (n > t - before) & (n < t + after)
@@ -223,16 +225,7 @@ def _onset_scan_one_by_one(y, n, step, grid, *, sign, before=6.0, after=2.0, kee
         if np.sign(c1[2]) == sign:
             shares[i] = 1.0 - (r1 @ r1) / max(r0 @ r0, 1e-300)
             heights[i] = abs(c1[2])
-    if not shares.any():
-        return None, 0.0
-    good = shares >= 0.5 * shares.max()
-    tall = heights >= min_height * heights[good].max()
-    padded = np.r_[-1.0, shares, -1.0]
-    local = (shares >= padded[:-2]) & (shares >= padded[2:])
-    peaks = np.flatnonzero(local & tall & (shares >= keep * shares[tall].max()))
-    if peaks.size == 0:
-        peaks = np.flatnonzero(tall)
-    return float(grid[peaks[0]]), float(shares[peaks[0]])
+    return _first_onset(grid, shares, heights, keep=keep, min_height=min_height)  # the shared peak rule
 
 
 def _scan_entry_one_by_one(y, n, pulse, t_b, amp_b, grid, margin):

@@ -273,6 +273,13 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
         at = np.asarray(sel)[ok]
         shares[at] = 1.0 - rss1[ok] / np.maximum(rss0[ok], 1e-300)
         heights[at] = np.abs(c1_all[ok, 2])
+    return _first_onset(grid, shares, heights, keep=keep, min_height=min_height)
+
+
+def _first_onset(grid, shares, heights, *, keep, min_height):
+    """(onset, share) of the earliest local maximum of the explained share among the tall steps
+    (height ≥ ``min_height`` of the tallest well-explained one) within ``keep`` of the best share;
+    (None, 0) when no onset explains anything."""
     if not shares.any():
         return None, 0.0
     good = shares >= 0.5 * shares.max()
