@@ -85,6 +85,55 @@ def test_find_passages_on_a_jittered_pulse_train():
     np.testing.assert_allclose(nearest, truth, atol=1.6)  # ±1 of the 3-sample energy smoothing
 
 
+def _drifting_train(rng, *, n_periods, period, drift_samples, noise, width=3):
+    """Pulses whose times wander sinusoidally by ±drift_samples around a constant period (a slow
+    speed fluctuation), each `width` samples wide, in white noise of standard deviation `noise`."""
+    k = np.arange(n_periods)
+    truth = 100 + period * k + drift_samples * np.sin(2 * np.pi * k / (0.7 * n_periods))
+    x = noise * rng.standard_normal(int(truth[-1] + period))
+    for t in truth:
+        x[round(t):round(t) + width] += 1.0
+    return x, truth
+
+
+def test_find_passages_follows_a_slow_speed_fluctuation(monkeypatch):
+    # ±30 samples of phase wander over 200 periods of 250 samples (a 0.9 % speed fluctuation):
+    # the constant-period prediction (reach 0.03·250 + 3 = 10.5 samples) loses most pulses
+    import diagnostics.events.passages as passages
+
+    rng = np.random.default_rng(11)
+    x, truth = _drifting_train(rng, n_periods=200, period=250.0, drift_samples=30.0, noise=0.3)
+
+    def hits():
+        found = find_passages(x, period_samples=250.0, passage_jitter=0.03)
+        return np.mean(np.min(np.abs(found[None, :] - truth[:, None]), axis=1) <= 3)
+
+    assert hits() >= 0.95
+    with monkeypatch.context() as m:
+        m.setattr(passages, "TRACK_MIN_BLOCKS", 10**9)  # the constant-period prediction alone
+        assert hits() < 0.6
+    energy = np.convolve(x * x, np.ones(3) / 3, mode="same")
+    from diagnostics.events.passages import _fold, fold_phase_track
+
+    phi = int(np.argmax(_fold(energy, 250.0, 250))) + 0.5
+    _, offsets, followed = fold_phase_track(energy, 250.0, 250, phi)
+    assert followed and np.ptp(offsets) == pytest.approx(60.0, abs=12.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_find_passages_keeps_the_constant_period_without_drift(seed):
+    # no drift: whatever the noise, the track is not followed and the picks are the constant-period
+    # prediction's (a noisy track would gain only what chasing noise gains)
+    from diagnostics.events.passages import _fold, fold_phase_track
+
+    rng = np.random.default_rng(seed)
+    for noise in (0.05, 0.6, 3.0):
+        x, _ = _drifting_train(rng, n_periods=120, period=203.0, drift_samples=0.0, noise=noise)
+        energy = np.convolve(x * x, np.ones(3) / 3, mode="same")
+        phi = (int(np.argmax(_fold(energy, 203.0, 203))) + 0.5) / 203 * 203.0
+        assert not fold_phase_track(energy, 203.0, 203, phi)[2]
+
+
 def test_reject_outliers():
     v = np.r_[np.full(20, 10.0) + np.linspace(-0.1, 0.1, 20), 30.0]
     keep = reject_outliers(v)

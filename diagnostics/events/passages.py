@@ -227,7 +227,9 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
 
     The smoothed energy of the timing signal ``y`` is folded at the period; the densest phase marks the
     exit pulses, and each passage's pulse is then looked for within ``passage_jitter`` (a fraction
-    of the period) around its prediction.
+    of the period) around its prediction. A machine's speed drifts: where the phase of the pulses,
+    followed through the record (:func:`fold_phase_track`), wanders farther than that reach from
+    the constant-period prediction, the predictions follow it.
 
     Returns
     -------
@@ -236,21 +238,89 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     p = float(period_samples)
     energy = np.convolve(y * y, np.ones(ENERGY_SMOOTH_SAMPLES) / ENERGY_SMOOTH_SAMPLES, mode="same")
     n_bins = max(round(p), MIN_FOLD_BINS)
-    phase = np.floor(np.mod(np.arange(y.size), p) / p * n_bins).astype(int) % n_bins
-    folded = np.bincount(phase, weights=energy, minlength=n_bins)
-    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
-                         mode="valid")
-    phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
+    phi = (int(np.argmax(_fold(energy, p, n_bins))) + 0.5) / n_bins * p
     reach = passage_jitter * p + EXTRA_REACH_SAMPLES
+    centres = phi + np.arange(math.ceil((y.size - phi) / p)) * p
+    t_block, drift, followed = fold_phase_track(energy, p, n_bins, phi)
+    if followed and np.max(np.abs(drift)) > reach:
+        centres = centres + np.interp(centres, t_block, drift)
     out = []
-    k = 0
-    while phi + k * p < y.size:
-        c = phi + k * p
+    for c in centres:
         lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
         if hi - lo > 2:
             out.append(lo + int(np.argmax(energy[lo:hi])))
-        k += 1
-    return np.asarray(out, dtype=float)
+    return np.unique(np.asarray(out, dtype=float))
+
+
+#: Speed tracking of :func:`fold_phase_track`: periods per block (blocks overlap by half), and the
+#: largest relative speed deviation followed from one block to the next (a slip of 2 % is the
+#: fault identification's tolerance too).
+TRACK_BLOCK_PERIODS, TRACK_MAX_SPEED_DEVIATION = 16, 0.02
+#: Fewest blocks for a track (a shorter record keeps the constant-period prediction: over fewer
+#: than about 64 periods a 1 % speed drift moves the pulses by less than the passage search reach).
+TRACK_MIN_BLOCKS = 8
+#: A track is followed only when it collects this many times more folded energy than chasing
+#: noise does: the best of the bins within ±step gains about two noise deviations per block.
+TRACK_MIN_GAIN = 4.0
+
+
+def _fold(energy, p, n_bins, start=0):
+    """Energy folded at period ``p`` (``n_bins`` phase bins, the phase of sample 0 at 0), smoothed
+    circularly over :data:`FOLD_SMOOTH_BINS`; ``energy`` starts at sample ``start``."""
+    t = np.arange(start, start + energy.size)
+    phase = np.floor(np.mod(t, p) / p * n_bins).astype(int) % n_bins
+    folded = np.bincount(phase, weights=energy, minlength=n_bins)
+    return np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
+                       mode="valid")
+
+
+def fold_phase_track(energy, period_samples, n_bins, phase0):
+    """The pulses' phase through the record, and whether it is followed.
+
+    The energy is folded in half-overlapping blocks of :data:`TRACK_BLOCK_PERIODS` periods; the
+    track is the path through the blocks' folded profiles (each over its median) with the largest
+    total that moves by at most ``TRACK_MAX_SPEED_DEVIATION`` of the period per period between
+    blocks (dynamic programming): a slow speed change is followed, a block whose own peak is noise
+    is carried by its neighbours. It is followed when the record holds at least
+    :data:`TRACK_MIN_BLOCKS` blocks and the path's total exceeds that of the constant phase
+    ``phase0`` by :data:`TRACK_MIN_GAIN` times the profiles' summed noise deviation (the median
+    absolute deviation of each normalised profile).
+
+    Returns
+    -------
+    centres, offsets : ndarray
+        Block centres (samples) and the pulse phase's offset from ``phase0`` at each (samples).
+    followed : bool
+    """
+    p = float(period_samples)
+    length = int(TRACK_BLOCK_PERIODS * p)
+    hop = length // 2
+    starts = range(0, energy.size - length + 1, max(hop, 1))
+    if length < 1 or len(starts) < TRACK_MIN_BLOCKS:
+        return np.array([]), np.array([]), False
+    scores = np.array([_fold(energy[a:a + length], p, n_bins, a) for a in starts])
+    scores = scores / (np.median(scores, axis=1, keepdims=True) + 1e-300)
+    noise = 1.4826 * np.median(np.abs(scores - 1.0), axis=1)
+    step = max(1, int(TRACK_MAX_SPEED_DEVIATION * hop / p * n_bins))
+    # best total score ending in each bin, the previous block's bin circularly within ±step
+    total, back = scores[0].copy(), []
+    moves = np.arange(-step, step + 1)
+    for row in scores[1:]:
+        cand = np.stack([np.roll(total, m) for m in moves])  # cand[i, b] = total[b - moves[i]]
+        best = np.argmax(cand, axis=0)
+        back.append(best)
+        total = row + cand[best, np.arange(n_bins)]
+    path = [int(np.argmax(total))]
+    for best in reversed(back):
+        path.append((path[-1] - moves[best[path[-1]]]) % n_bins)
+    bins = np.asarray(path[::-1])
+    rows = np.arange(bins.size)
+    gain = scores[rows, bins].sum() - scores[rows, int(phase0 / p * n_bins) % n_bins].sum()
+    offset = (bins + 0.5) / n_bins * p - phase0
+    # unwrap along the track (it moves by at most `step` bins per block), then centre on phase0
+    offset = np.unwrap(offset / p * 2 * np.pi) * p / (2 * np.pi)
+    offset -= p * np.round(np.median(offset) / p)
+    return np.asarray(starts, float) + length / 2, offset, bool(gain > TRACK_MIN_GAIN * noise.sum())
 
 
 def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
