@@ -32,6 +32,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from diagnostics._products import rows_matmul
 from spall_core.errors import ParameterError
 
 __all__ = ["EchoEvents", "EchoSettings", "band_cepstrum_z", "echo_consensus", "entry_contrast_db",
@@ -339,7 +340,7 @@ def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, sm
     first = max(0, delay - w)
     total = 0.0
     for k in (sup[i] for i in _chain([bands[k] for k in sup])):  # the independent bands carry it
-        z = band_cepstrum_z(counts @ np.asarray(windows[k], float), fs, bands[k], period, s)
+        z = band_cepstrum_z(rows_matmul(counts, np.asarray(windows[k], float)), fs, bands[k], period, s)
         total = total + np.maximum(np.nan_to_num(z[:, first: delay + w + 1], nan=0.0), 0.0)
     boots = first + np.argmax(total, axis=-1)
     lo, hi = np.percentile(boots, [2.5, 97.5])

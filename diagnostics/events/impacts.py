@@ -35,6 +35,7 @@ import numpy as np
 from scipy import signal as sps
 from scipy.special import ndtri
 
+from diagnostics._products import rows_matmul
 from diagnostics.events.echo import EchoEvents, EchoSettings, locate_echo
 from diagnostics.filters import butter_sos
 from spall_core.errors import ParameterError, SignalError
@@ -320,17 +321,46 @@ def _align(e, idx, pre, post, max_lag):
         tmpl = _windows(e, idx, pre, post).mean(axis=0)
         tmpl = tmpl - tmpl.mean()
         tmpl /= np.linalg.norm(tmpl) + 1e-300
-        shift = np.empty(idx.size, int)
-        for k, i in enumerate(idx):
-            seg = e[i - pre - max_lag: i + post + max_lag]
-            wins = np.lib.stride_tricks.sliding_window_view(seg, pre + post)
-            wins = wins - wins.mean(axis=1, keepdims=True)
-            shift[k] = lags[int(np.argmax(wins @ tmpl / (np.linalg.norm(wins, axis=1) + 1e-300)))]
-        new = inside(idx + shift)
+        new = inside(idx + lags[np.argmax(_ncc(e, idx - pre - max_lag, tmpl, lags.size), axis=1)])
         if np.array_equal(new, idx):
             break
         idx = new
     return idx
+
+
+#: Segment samples :func:`_ncc` holds at once: a long record's passages come in blocks (bounds the
+#: segments' and their cumulative sums' copies; ~3 × 80 MB at 10^7 samples taken whole).
+NCC_BLOCK = 1 << 20
+
+
+def _ncc(e, starts, tmpl, n_lags):
+    """Normalised cross-correlation of ``tmpl`` (zero mean, unit norm) with the windows
+    ``e[s + j : s + j + len(tmpl)]``, ``j < n_lags``, of every start ``s``: (starts, n_lags).
+
+    In closed form over many passages at once: the windows' dot products with the template are one
+    product of the segments with the template's shifted copies, their means and norms come from
+    cumulative sums (each segment less its own mean first, which the correlation ignores, so the sums
+    stay well conditioned) — the numbers of the window-by-window centring, rounded differently.
+    """
+    size = tmpl.size
+    span = size + n_lags - 1
+    starts = np.asarray(starts)
+    shifted = np.zeros((span, n_lags))  # column j: the template starting at sample j of the segment
+    for j in range(n_lags):
+        shifted[j:j + size, j] = tmpl
+    out = np.empty((starts.size, n_lags))
+    step = max(1, NCC_BLOCK // span)
+    for a in range(0, starts.size, step):
+        segs = e[starts[a:a + step, None] + np.arange(span)]
+        segs -= segs.mean(axis=1, keepdims=True)
+        c1 = np.zeros((segs.shape[0], span + 1))
+        c2 = np.zeros((segs.shape[0], span + 1))
+        np.cumsum(segs, axis=1, out=c1[:, 1:])
+        np.cumsum(segs * segs, axis=1, out=c2[:, 1:])
+        mean = (c1[:, size:] - c1[:, :n_lags]) / size
+        sq = np.maximum(c2[:, size:] - c2[:, :n_lags] - size * mean * mean, 0.0)
+        out[a:a + step] = (rows_matmul(segs, shifted) - mean * tmpl.sum()) / (np.sqrt(sq) + 1e-300)
+    return out
 
 
 def _level(avg, fs, s: ImpactSettings):
@@ -422,9 +452,24 @@ def _level_se(w, fs, s: ImpactSettings):
     """
     n = max(3, round(s.smoothing_s * fs))
     k = np.hanning(n + 2)[1:-1]
-    sm = sps.oaconvolve(w, (k / k.sum())[None, :], mode="same", axes=1)
+    sm = _convolve_rows_same(w, k / k.sum())
     mean = np.maximum(sm.mean(axis=0), 1e-300)
     return (10 / math.log(10)) * sm.std(axis=0, ddof=1) / (mean * math.sqrt(w.shape[0]))
+
+
+def _convolve_rows_same(w, kernel):
+    """Each row of ``w`` convolved with a short ``kernel``, ``mode="same"`` (as
+    ``scipy.signal.convolve``): a sum of shifted rows, a few times cheaper than an FFT convolution of
+    the passage matrix for the few-sample smoothing kernel (the same sums, rounded differently)."""
+    m = w.shape[1]
+    centre = (kernel.size - 1) // 2
+    out = np.zeros(w.shape)
+    for j, c in enumerate(kernel):
+        d = centre - j  # out[:, i] += c·w[:, i + d]
+        lo, hi = max(0, -d), min(m, m - d)
+        if hi > lo:
+            out[:, lo:hi] += c * w[:, lo + d:hi + d]
+    return out
 
 
 def _separation_z(n, fs, band, s: ImpactSettings) -> float:
@@ -740,10 +785,12 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
                             reason=max(whys, key=whys.count),
                             **common)
     rng = np.random.default_rng(s.seed)
-    boots = np.empty(s.n_bootstrap)
-    for b in range(s.n_bootstrap):
-        pick = rng.integers(0, idx.size, idx.size)
-        boots[b] = np.median([_reread(wins[k][pick].mean(axis=0), fs, readings[k], s) for k in chosen]) / fs
+    # every resample's average at once: passage counts times the windows (as the echo's bootstrap)
+    counts = np.stack([np.bincount(rng.integers(0, idx.size, idx.size), minlength=idx.size)
+                       for _ in range(s.n_bootstrap)]) / idx.size
+    means = {k: rows_matmul(counts, wins[k]) for k in chosen}
+    boots = np.array([np.median([_reread(means[k][b], fs, readings[k], s) for k in chosen]) / fs
+                      for b in range(s.n_bootstrap)])
     lo, hi = np.percentile(boots, [2.5, 97.5])
     lo, hi = min(lo, t_ab), max(hi, t_ab)
 

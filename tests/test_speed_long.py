@@ -1,0 +1,81 @@
+"""The long-record speed pass's kernels give the numbers of the forms they replace: the envelope
+path's closed-form passage alignment, its smoothing of the passage matrix, its bootstrap averages
+from passage counts, and the products kept on the calling thread."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import signal as sps
+
+
+def _ncc_reference(e, starts, tmpl, n_lags):
+    """The window-by-window normalised cross-correlation ``impacts._align`` computed before."""
+    out = []
+    for s in starts:
+        wins = sliding_window_view(e[s: s + tmpl.size + n_lags - 1], tmpl.size)
+        wins = wins - wins.mean(axis=1, keepdims=True)
+        out.append(wins @ tmpl / (np.linalg.norm(wins, axis=1) + 1e-300))
+    return np.array(out)
+
+
+def _envelope_record(n, period, seed):
+    """A squared-envelope-like record: decaying bursts once a period (with jitter) over a floor."""
+    rng = np.random.default_rng(seed)
+    e = 0.05 * rng.random(n) ** 2
+    t = np.arange(200)
+    burst = np.exp(-t / 15.0) * (1 + 0.3 * np.sin(t / 3.0))
+    for c in np.arange(50, n - 300, period):
+        c = int(c + rng.integers(-5, 6))
+        e[c: c + 200] += (1 + 0.2 * rng.standard_normal()) * burst
+    return e
+
+
+@pytest.mark.parametrize(("period", "n_lags"), [(400, 25), (731, 45), (97, 7)])
+def test_closed_form_alignment_correlation_is_the_window_by_window_one(period, n_lags):
+    from diagnostics.events.impacts import _ncc
+
+    e = _envelope_record(40 * period, period, period)
+    size = period - 10
+    starts = np.arange(20, 40 * period - size - n_lags - 20, period)
+    tmpl = e[starts[3]: starts[3] + size].copy()
+    tmpl -= tmpl.mean()
+    tmpl /= np.linalg.norm(tmpl)
+    got, ref = _ncc(e, starts, tmpl, n_lags), _ncc_reference(e, starts, tmpl, n_lags)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10)
+    assert np.array_equal(np.argmax(got, axis=1), np.argmax(ref, axis=1))
+    assert np.ptp(np.argmax(ref, axis=1)) > 0  # the jitter is found: the lags differ between passages
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 8])
+def test_row_smoothing_is_scipys_same_convolution(n):
+    from diagnostics.events.impacts import _convolve_rows_same
+
+    rng = np.random.default_rng(n)
+    w = rng.random((30, 211)) ** 4
+    k = np.hanning(n + 2)[1:-1]
+    k /= k.sum()
+    ref = sps.convolve(w, k[None, :], mode="same", method="direct")
+    np.testing.assert_allclose(_convolve_rows_same(w, k), ref, rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize(("m", "k", "n"), [(100, 366, 715), (3, 40, 50), (1, 1000, 1000), (700, 10, 3)])
+def test_blocked_products_are_the_product(m, k, n):
+    from diagnostics._products import rows_matmul
+
+    rng = np.random.default_rng(m + k + n)
+    a, b = rng.standard_normal((m, k)), rng.standard_normal((k, n))
+    np.testing.assert_allclose(rows_matmul(a, b), a @ b, rtol=1e-12, atol=1e-12)
+
+
+def test_bootstrap_averages_from_counts_are_the_resampled_means():
+    from diagnostics._products import rows_matmul
+
+    rng = np.random.default_rng(3)
+    wins = rng.random((57, 130)) ** 2
+    draw = np.random.default_rng(0)
+    picks = [draw.integers(0, 57, 57) for _ in range(20)]
+    counts = np.stack([np.bincount(p, minlength=57) for p in picks]) / 57
+    ref = np.array([wins[p].mean(axis=0) for p in picks])
+    np.testing.assert_allclose(rows_matmul(counts, wins), ref, rtol=1e-12, atol=0)
