@@ -272,8 +272,12 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
         for a in range(0, n_bands, step):
             whole = a == 0 and step >= n_bands and n <= CACHED_BANK_SAMPLES
             idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, slice(a, a + step))
-            bands = np.where(mask, spec[idx], 0.0)
-            env = sfft.ifft(bands, n=oversample * m, axis=-1)
+            # the bins gathered straight into the zero-padded transform input, transformed in place
+            # (the numbers of ``ifft(where(mask, spec[idx], 0), n=oversample·m)``, one copy fewer)
+            bands = np.zeros((idx.shape[0], oversample * m), dtype=complex)
+            np.take(spec, idx, out=bands[:, :idx.shape[1]], mode="clip")
+            bands[:, :idx.shape[1]][~mask] = 0.0
+            env = sfft.ifft(bands, axis=-1, overwrite_x=True)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
         release_memory(n)
@@ -435,11 +439,13 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         if not need(hi[0] - lo[0]):
             yield level, lo, hi, kurt, None, m2
             continue
-        e2 = env.real**2 + env.imag**2
+        e2 = env.real**2
+        e2 += env.imag**2
         del env
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
-        ses = np.abs(sfft.rfft(e2 * win, axis=-1)[:, :n_cols]) * (2.0 / win_sum)
+        e2 *= win
+        ses = np.abs(sfft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
         yield level, lo, hi, kurt, ses, m2
 
 

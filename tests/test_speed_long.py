@@ -79,3 +79,44 @@ def test_bootstrap_averages_from_counts_are_the_resampled_means():
     counts = np.stack([np.bincount(p, minlength=57) for p in picks]) / 57
     ref = np.array([wins[p].mean(axis=0) for p in picks])
     np.testing.assert_allclose(rows_matmul(counts, wins), ref, rtol=1e-12, atol=0)
+
+
+def test_table_phasors_are_the_complex_exp_to_rounding():
+    from diagnostics.events.passages import _table_phasors
+
+    rng = np.random.default_rng(8)
+    for n_rows, n_fft in [(366, 1500), (40, 480), (3, 1001), (5, 2), (200, 97)]:
+        frac = rng.random(n_rows)
+        ref = np.exp(2j * np.pi * np.outer(frac, np.arange(n_fft // 2 + 1)) / n_fft)
+        got = _table_phasors(frac, n_fft // 2 + 1, n_fft)
+        assert got.shape == ref.shape
+        np.testing.assert_allclose(got, ref, rtol=0, atol=4e-15)
+
+
+def test_long_record_windows_are_the_plain_windows_to_rounding(monkeypatch):
+    from diagnostics.events import passages
+
+    rng = np.random.default_rng(5)
+    y = rng.standard_normal(6000)
+    starts = np.sort(rng.uniform(-5.0, 5800.0, 50))
+    exact = passages._windows(y, starts, 120)
+    monkeypatch.setattr(passages, "TABLE_PHASORS_MIN_SAMPLES", 1000)
+    table = passages._windows(y, starts, 120)
+    assert not np.array_equal(table, exact)  # the long-record path was taken
+    np.testing.assert_allclose(table, exact, rtol=0, atol=1e-13 * np.abs(exact).max())
+
+
+@pytest.mark.parametrize(("n", "n_levels"), [(8192, 6), (20001, 7), (65536, 8)])
+def test_filter_bank_rows_are_the_padded_inverse_transforms_bit_for_bit(n, n_levels):
+    import scipy.fft as sfft
+
+    from diagnostics import kurtogram
+
+    x = np.random.default_rng(n).standard_normal(n)
+    spec = sfft.rfft(x - x.mean())
+    for level, lo, hi, env in kurtogram._filter_bank(x, 15360.0, n_levels, oversample=2):
+        n_bands = round(7680.0 / (hi[0] - lo[0]))
+        m = kurtogram._envelope_length(kurtogram._band_starts(n, n_bands)[2])
+        idx, mask = kurtogram._band_bins(n, n_bands)
+        ref = sfft.ifft(np.where(mask, spec[idx], 0.0), n=2 * m, axis=-1)  # the form it replaces
+        assert np.array_equal(env, ref), level

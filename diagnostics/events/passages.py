@@ -140,6 +140,9 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
 WINDOW_BLOCK = 1 << 19
 #: Records longer than this keep their passage windows as compact arrays (see :func:`_windows_of`).
 COMPACT_WINDOWS_MIN_SAMPLES = 1 << 18
+#: Records longer than this take the shift phasors from products of two short tables
+#: (:func:`_table_phasors`; shorter records keep the complex ``exp``'s numbers bit for bit).
+TABLE_PHASORS_MIN_SAMPLES = 1 << 17
 
 
 def _windows(y, starts, length, pad=16):
@@ -162,13 +165,19 @@ def _windows_of(ys, starts, length, pad=16):
     compact = ys[0].size > COMPACT_WINDOWS_MIN_SAMPLES
     out = [np.empty((starts.size, length if compact else n_fft)) for _ in ys]
     step = max(1, WINDOW_BLOCK // n_bins)
+    tables = ys[0].size > TABLE_PHASORS_MIN_SAMPLES
     for a in range(0, starts.size, step):
         idx = (i[a:a + step] - pad + span)[:, None] + np.arange(span)[None, :]
-        shift = _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft)
+        shift = (_table_phasors(frac[a:a + step], n_bins, n_fft) if tables
+                 else _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft))
         for p, o in zip(padded, out, strict=True):
-            spec = sfft.rfft(p[np.clip(idx, 0, p.size - 1)], n_fft, axis=1)
+            # the rows gathered straight into the zero-padded transform input (the numbers of
+            # ``rfft(p[clip(idx)], n_fft)``, one copy fewer)
+            buf = np.zeros((idx.shape[0], n_fft))
+            np.take(p, idx, out=buf[:, :span], mode="clip")
+            spec = sfft.rfft(buf, axis=1, overwrite_x=True)
             spec *= shift
-            rows = sfft.irfft(spec, n_fft, axis=1)
+            rows = sfft.irfft(spec, n_fft, axis=1, overwrite_x=True)
             o[a:a + step] = rows[:, pad:pad + length] if compact else rows
     return out if compact else [o[:, pad:pad + length] for o in out]
 
@@ -183,6 +192,22 @@ def _phasors(bins_times_frac, n_fft):
     np.cos(angle, out=out.real)
     np.sin(angle, out=out.imag)
     return out
+
+
+def _table_phasors(frac, n_bins, n_fft):
+    """``exp(2πi·f·b/n_fft)`` for every ``f`` of ``frac`` (rows) and bin ``b < n_bins`` (columns), as
+    the product of a coarse and a fine table (``b = q·t + r``, ``t ≈ √n_bins``).
+
+    The cosines and sines of ``~2·√n_bins`` angles per row instead of ``n_bins`` (they were ~40 % of
+    the passage windows' cost on a 262,144-point record); each product is within a few units in the
+    last place of the direct phasor (the angle's own rounding is of that size).
+    """
+    frac = np.asarray(frac, float)
+    t = math.isqrt(max(n_bins - 1, 0)) + 1
+    q = -(-n_bins // t)
+    fine = _phasors(np.outer(frac, np.arange(t)), n_fft)
+    coarse = _phasors(np.outer(frac, np.arange(q) * t), n_fft)
+    return (coarse[:, :, None] * fine[:, None, :]).reshape(frac.size, q * t)[:, :n_bins]
 
 
 #: Multiply-adds of one block of :func:`_xcorr_lags`'s product (OpenBLAS runs products up to 2^18 on
