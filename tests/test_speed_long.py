@@ -120,3 +120,13 @@ def test_filter_bank_rows_are_the_padded_inverse_transforms_bit_for_bit(n, n_lev
         idx, mask = kurtogram._band_bins(n, n_bands)
         ref = sfft.ifft(np.where(mask, spec[idx], 0.0), n=2 * m, axis=-1)  # the form it replaces
         assert np.array_equal(env, ref), level
+
+
+@pytest.mark.parametrize("n", [262144, 4097, 1000, 64, 7])
+def test_analytic_power_is_the_squared_hilbert_envelope(n):
+    from diagnostics.events.impacts import _analytic_power
+
+    rng = np.random.default_rng(n)
+    y = sps.sosfilt(sps.butter(4, (0.1, 0.3), "bandpass", output="sos"), rng.standard_normal(n))
+    ref = np.abs(sps.hilbert(y)) ** 2
+    np.testing.assert_allclose(_analytic_power(y), ref, rtol=0, atol=4e-15 * ref.max())
