@@ -7,6 +7,7 @@ few batched Gauss–Newton steps from that solution.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from diagnostics.events.influence import Influence, reject_outliers
 from diagnostics.events.passages import MIN_PASSAGES
 from diagnostics.events.settings import EventSettings
 
-__all__ = ["Bootstrap", "bootstrap_t_ab"]
+__all__ = ["Bootstrap", "bootstrap_t_ab", "inlier_fit", "resample"]
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -32,21 +33,37 @@ class Bootstrap:
 
 def bootstrap_t_ab(fit: TwoEventFit, influence: Influence, settings: EventSettings) -> Bootstrap:
     """Drop the outlying passages, re-fit the template on the others and bootstrap its T_AB."""
+    return resample(fit, inlier_fit(fit, influence, settings), settings)
+
+
+def inlier_fit(fit: TwoEventFit, influence: Influence, settings: EventSettings) -> Bootstrap:
+    """The first half of :func:`bootstrap_t_ab`: the outlying passages dropped and the template re-fitted
+    on the others; ``t_ab`` is still empty (:func:`resample` fills it)."""
     n_pass = fit.windows.shape[0]
     inliers = reject_outliers(influence.t_b - influence.t_a, k=settings.outlier_k)
     if inliers.sum() < MIN_PASSAGES:  # too few agree to call the rest outliers: keep them all
         inliers = np.ones(n_pass, bool)
-    w_lo, w_hi = fit.window
-    nn = np.arange(w_lo, w_hi, dtype=float)
-    seg_windows = fit.windows[:, w_lo:w_hi]
     t_a, t_b, notes = fit.t_a, fit.t_b, ()
     if not inliers.all():
         # the fit on the agreeing passages only
+        nn, seg_windows = _fit_window(fit)
         t_a, t_b = _gauss_newton(seg_windows[inliers].mean(axis=0), nn, fit.pulse, t_a, t_b)
         notes = (f"{int((~inliers).sum())} of {n_pass} passages dropped as outliers",)
-    boot = _bootstrap_t_ab(seg_windows[inliers], nn, fit.pulse, t_a, t_b, n_boot=settings.n_bootstrap,
-                           rng=settings.seed)
-    return Bootstrap(t_a=t_a, t_b=t_b, inliers=inliers, t_ab=boot, notes=notes)
+    return Bootstrap(t_a=t_a, t_b=t_b, inliers=inliers, t_ab=np.empty(0), notes=notes)
+
+
+def resample(fit: TwoEventFit, inlier: Bootstrap, settings: EventSettings) -> Bootstrap:
+    """The second half of :func:`bootstrap_t_ab`: T_AB of the re-averaged inlier templates."""
+    nn, seg_windows = _fit_window(fit)
+    boot = _bootstrap_t_ab(seg_windows[inlier.inliers], nn, fit.pulse, inlier.t_a, inlier.t_b,
+                           n_boot=settings.n_bootstrap, rng=settings.seed)
+    return dataclasses.replace(inlier, t_ab=boot)
+
+
+def _fit_window(fit):
+    """Sample times and passage segments of the fit window."""
+    w_lo, w_hi = fit.window
+    return np.arange(w_lo, w_hi, dtype=float), fit.windows[:, w_lo:w_hi]
 
 
 #: Elements of one gathered block of resampled passages in :func:`_bootstrap_t_ab` (bounds memory).

@@ -69,8 +69,12 @@ def locate_events(x, fs, *, fault_frequency_hz: float,
 
 
 def _readings(raw, fs, period, settings):
-    """The reading kept for a unit-peak record: as recorded and/or with its resonance inverted."""
-    estimate = step_template.analyse
+    """The reading kept for a unit-peak record: as recorded and/or with its resonance inverted.
+
+    Each reading is fitted (``fit_reading``) and only the one kept is finished (``finish``: its
+    bootstrap, period and other pulse groups, which the other one's comparison does not read).
+    """
+    estimate, finish = step_template.fit_reading, step_template.finish
     plain, error = None, None
     try:
         plain = estimate(raw, fs, period, settings, None, [])
@@ -83,13 +87,13 @@ def _readings(raw, fs, period, settings):
             # passage, whose noise is N times lower
             peak = resonance_peak(plain.template_raw, settings, period_samples=TEMPLATE_PERIOD_SAMPLES)
         if peak is not None:
-            return _with_inversion(raw, fs, period, settings, plain, peak, estimate)
+            return _with_inversion(raw, fs, period, settings, plain, peak, estimate, finish)
     if plain is None:  # no reading at all: the plain one's reason (bug: was an AttributeError)
         raise error
-    return plain
+    return finish(plain)
 
 
-def _with_inversion(raw, fs, period, settings, plain, peak, estimate):
+def _with_inversion(raw, fs, period, settings, plain, peak, estimate, finish):
     nu0, q, peak_ratio = peak
     if plain is not None:
         # the averaged passage rings with the resonance after B: its pole pair is measured there far
@@ -102,12 +106,12 @@ def _with_inversion(raw, fs, period, settings, plain, peak, estimate):
     except SignalError:
         if plain is None:
             raise
-        return plain
+        return finish(plain)
     if plain is None or settings.invert_resonance == "always":
-        return inverted
+        return finish(inverted)
     # with and without inverting the resonance: keep the reading the pulse model explains best, and
     # remember the other one (when they disagree the events depend on the inversion)
     best, other = sorted((plain, inverted), key=lambda r: r.fit_residual)
-    return dataclasses.replace(best, alternative_t_ab_s=other.template_t_ab_s,
+    return dataclasses.replace(finish(best), alternative_t_ab_s=other.template_t_ab_s,
                                alternative_fit_residual=other.fit_residual,
                                resonance_candidate={"frequency_hz": nu0 * fs, "q": q, "ratio": peak_ratio})

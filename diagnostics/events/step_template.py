@@ -2,24 +2,28 @@
 
 One reading of the record (as recorded, or with an in-band resonance inverted) goes through the
 steps in order — timing signal, passages, two-event fit (and its refining pass), per-passage
-influence, bootstrap — and the results are gathered into an :class:`EventAnalysis`. Another
-estimator of the events is one more module with the same signature next to this one.
+influence, bootstrap — and the results are gathered into an :class:`EventAnalysis`. The work is
+in two parts, :func:`fit_reading` (what the choice between readings compares) and :func:`finish`
+(what only the kept reading needs); :func:`analyse` is both. Another estimator of the events is one
+more module with the same functions next to this one.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from diagnostics.events.activity import entry_activity
 from diagnostics.events.analysis import EventAnalysis
-from diagnostics.events.bootstrap import bootstrap_t_ab
-from diagnostics.events.fit import fit_residual, fit_two_events, refine_fit
-from diagnostics.events.influence import passage_influence
-from diagnostics.events.passages import fold_align_average, other_pulse_groups, robust_period
+from diagnostics.events.bootstrap import Bootstrap, inlier_fit, resample
+from diagnostics.events.fit import TwoEventFit, fit_residual, fit_two_events, refine_fit
+from diagnostics.events.influence import Influence, passage_influence
+from diagnostics.events.passages import Passages, fold_align_average, other_pulse_groups, robust_period
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import timing_signal
 
-__all__ = ["analyse"]
+__all__ = ["Reading", "analyse", "finish", "fit_reading"]
 
 #: A fitted passage spacing further than this from the fault period is not trusted (2 %: the
 #: identification's frequency tolerance; beyond it the alignment slipped a cycle somewhere).
@@ -31,14 +35,64 @@ SECONDARY_GUARD_S, SECONDARY_GUARD_MIN_SAMPLES = 1.6e-3, 25.0
 
 def analyse(source, fs, period, settings: EventSettings, resonance: dict | None, notes) -> EventAnalysis:
     """Events of one reading ``source`` (unit peak, zero mean) with fault period ``period`` samples."""
-    notes = list(notes)
+    return finish(fit_reading(source, fs, period, settings, resonance, notes))
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Reading:
+    """One reading fitted as far as the choice between readings looks (:func:`fit_reading`): the
+    template fit, its residual and the fit on the inlier passages. :func:`finish` completes it
+    (bootstrap, passage period, other pulse groups) — only for the reading that is kept."""
+
+    fs: float
+    period: float
+    settings: EventSettings
+    resonance: dict | None
+    notes: tuple[str, ...]
+    passages: Passages
+    fit: TwoEventFit
+    influence: Influence
+    inlier: Bootstrap
+    fit_residual: float
+
+    @property
+    def template_raw(self) -> np.ndarray:
+        return self.passages.template_raw
+
+    @property
+    def template_t_b_samples(self) -> float:
+        return self.inlier.t_b
+
+    @property
+    def template_t_ab_s(self) -> float:
+        return (self.inlier.t_b - self.inlier.t_a) / self.fs
+
+
+def fit_reading(source, fs, period, settings: EventSettings, resonance: dict | None, notes) -> Reading:
+    """Steps 1–5 of :func:`analyse` and the inlier fit of step 6 (the part that can refuse the reading).
+
+    Raises
+    ------
+    SignalError
+        Too few passages, or no exit or entry pulse can be fitted.
+    """
     y = timing_signal(source, fs, settings=settings)
     passages = fold_align_average(source, y, period, settings)
     fit = refine_fit(source, fs, passages, fit_two_events(y, passages, period, settings), settings)
-    notes += fit.notes
     influence = passage_influence(fit)
-    boot = bootstrap_t_ab(fit, influence, settings)
-    notes += boot.notes
+    inlier = inlier_fit(fit, influence, settings)
+    return Reading(fs=fs, period=period, settings=settings, resonance=resonance,
+                   notes=(*notes, *fit.notes, *inlier.notes), passages=passages, fit=fit,
+                   influence=influence, inlier=inlier, fit_residual=fit_residual(fit))
+
+
+def finish(reading: Reading) -> EventAnalysis:
+    """The :class:`EventAnalysis` of a :class:`Reading`: its bootstrap, passage period and other pulse
+    groups (the work only the kept reading needs)."""
+    fs, period, settings = reading.fs, reading.period, reading.settings
+    passages, fit, influence = reading.passages, reading.fit, reading.influence
+    notes = list(reading.notes)
+    boot = resample(fit, reading.inlier, settings)
     anchors, pre = passages.anchors, passages.pre
     start = anchors - pre
     k_index = np.rint((anchors - anchors[0]) / period).astype(int)
@@ -60,7 +114,7 @@ def analyse(source, fs, period, settings: EventSettings, resonance: dict | None,
         onset_share=fit.onset_share, onset_offset_samples=float(boot.t_a - fit.t_onset),
         period_s=period_fit / fs, fault_frequency_hz=fs / period_fit, fs_hz=fs, template=fit.template,
         template_raw=passages.template_raw, timing=fit.y, noise_rms=fit.noise_rms,
-        fit_residual=fit_residual(fit), resonance=resonance, secondary_events=secondary,
+        fit_residual=reading.fit_residual, resonance=reading.resonance, secondary_events=secondary,
         entry_activity=entry_activity(passages.template_raw, boot.t_a, boot.t_b),
         notes=tuple(notes), settings=settings,
     )
