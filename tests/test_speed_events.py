@@ -48,3 +48,34 @@ def test_only_the_kept_reading_is_finished_and_it_is_the_full_analysis(monkeypat
     ref = dataclasses.replace(best, alternative_t_ab_s=other.template_t_ab_s,
                               alternative_fit_residual=other.fit_residual, resonance_candidate=cand)
     _same(ev, rescale(ref, scale))
+
+
+def _plain_windows(y, starts, length, pad=16):
+    """diagnostics.events.passages._windows as it was: np.pad, clipped gather, rfft's own padding."""
+    from scipy import fft as sfft
+
+    i = np.floor(starts).astype(int)
+    frac = starts - i
+    span = length + 2 * pad
+    padded = np.pad(y, (span, span))
+    idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
+    n_fft = sfft.next_fast_len(2 * span, real=True)
+    spec = sfft.rfft(padded[np.clip(idx, 0, padded.size - 1)], n_fft, axis=1)
+    spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
+    return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
+
+
+@pytest.mark.parametrize("lo, hi", [(30.0, 4800.0), (-400.0, 5200.0)])
+def test_windows_gathered_into_the_padded_block_are_the_plain_windows(lo, hi):
+    # (-400, 5200): rows reaching past the zero padding take the clipped gather
+    from diagnostics.events import passages
+
+    rng = np.random.default_rng(5)
+    y = rng.standard_normal(5000)
+    starts = np.sort(rng.uniform(lo, hi, 45))
+    ref = _plain_windows(y, starts, 97)
+    got = passages._windows(y, starts, 97)
+    assert np.array_equal(got, ref) and got.strides == ref.strides
+    padded = [passages._zero_pad(y, 97 + 2 * passages.WINDOW_PAD)]
+    assert np.array_equal(passages._padded_windows(padded, y.size, starts, 97)[0], ref)
+    assert np.array_equal(passages._windows(y, starts[:0], 97), ref[:0])

@@ -139,38 +139,71 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
 #: blocks (each row is transformed alone either way), bounding the (passages × bins) temporaries.
 WINDOW_BLOCK = 1 << 19
 #: Records longer than this keep their passage windows as compact arrays (see :func:`_windows_of`).
+#: Samples read beyond each end of a window by its band-limited fractional shift (:func:`_windows`).
+WINDOW_PAD = 16
 COMPACT_WINDOWS_MIN_SAMPLES = 1 << 18
 
 
-def _windows(y, starts, length, pad=16):
+def _windows(y, starts, length, pad=WINDOW_PAD):
     """Rows ``y[s : s + length]`` for fractional starts ``s`` (band-limited FFT shift, batched)."""
     return _windows_of((y,), starts, length, pad)[0]
 
 
-def _windows_of(ys, starts, length, pad=16):
+def _windows_of(ys, starts, length, pad=WINDOW_PAD):
     """:func:`_windows` of several records at the same starts (the shift phasors computed once)."""
+    span = length + 2 * pad
+    return _padded_windows([_zero_pad(y, span) for y in ys], ys[0].size, starts, length, pad)
+
+
+def _zero_pad(y, span):
+    """``np.pad(y, (span, span))``: ``span`` zeros on each side (a fifth of np.pad's cost, paid ~14
+    times per record)."""
+    p = np.zeros(y.size + 2 * span, dtype=y.dtype)
+    p[span:span + y.size] = y
+    return p
+
+
+def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
+    """:func:`_windows_of` of records of ``n`` samples already zero-padded by :func:`_zero_pad` with
+    ``span = length + 2·pad`` (the alignment shifts one record five times: it is padded once)."""
     starts = np.asarray(starts, float)
     i = np.floor(starts).astype(int)
     frac = starts - i
     span = length + 2 * pad
     n_fft = sfft.next_fast_len(2 * span, real=True)
     n_bins = n_fft // 2 + 1
-    padded = [np.pad(y, (span, span)) for y in ys]
     # a long record's windows are kept compact (only the window's samples of each transform: 2/5 of
     # the memory, ~0.4 GB less at 10^7 samples); a shorter one's rows stay views into the whole
     # inverse transforms, laid out as they always were
-    compact = ys[0].size > COMPACT_WINDOWS_MIN_SAMPLES
-    out = [np.empty((starts.size, length if compact else n_fft)) for _ in ys]
+    compact = n > COMPACT_WINDOWS_MIN_SAMPLES
     step = max(1, WINDOW_BLOCK // n_bins)
+    whole = 0 < starts.size <= step and not compact
+    out = [None if whole else np.empty((starts.size, length if compact else n_fft)) for _ in padded]
     for a in range(0, starts.size, step):
-        idx = (i[a:a + step] - pad + span)[:, None] + np.arange(span)[None, :]
+        first = i[a:a + step] - pad + span  # each row's first sample in the padded record
         shift = _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft)
-        for p, o in zip(padded, out, strict=True):
-            spec = sfft.rfft(p[np.clip(idx, 0, p.size - 1)], n_fft, axis=1)
+        for k, p in enumerate(padded):
+            spec = sfft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1)
             spec *= shift
             rows = sfft.irfft(spec, n_fft, axis=1)
-            o[a:a + step] = rows[:, pad:pad + length] if compact else rows
+            if whole:  # one block: the inverse transforms are the output
+                out[k] = rows
+            else:
+                out[k][a:a + step] = rows[:, pad:pad + length] if compact else rows
     return out if compact else [o[:, pad:pad + length] for o in out]
+
+
+def _zero_padded_rows(p, first, span, n_fft):
+    """Rows ``p[f : f + span]`` (indices clipped to ``p``) followed by zeros to ``n_fft`` samples: what
+    ``rfft(rows, n_fft)`` zero-pads itself, gathered straight into the padded block (the transform of
+    the same numbers, at half the cost of rfft's own padding copy)."""
+    out = np.zeros((first.size, n_fft), dtype=p.dtype)
+    if first.size and first.min() >= 0 and first.max() <= p.size - span:
+        out[:, :span] = sliding_window_view(p, span)[first]
+    else:  # rows reaching past the padding (not made by the stage itself): the clipped gather
+        idx = first[:, None] + np.arange(span)[None, :]
+        out[:, :span] = p[np.clip(idx, 0, p.size - 1)]
+    return out
 
 
 def _phasors(bins_times_frac, n_fft):
@@ -263,8 +296,9 @@ def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
     T_AB.
     """
     anchors = np.asarray(anchors, float)
+    padded = [_zero_pad(y, length + 2 * WINDOW_PAD)]
     for it in range(n_iter):
-        windows = _windows(y, anchors - pre, length)
+        windows = _padded_windows(padded, y.size, anchors - pre, length)[0]
         ref = windows.mean(axis=0)
         if it < N_ENVELOPE_PASSES:
             env = np.abs(signal.hilbert(windows, axis=1))
