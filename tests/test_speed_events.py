@@ -79,3 +79,52 @@ def test_windows_gathered_into_the_padded_block_are_the_plain_windows(lo, hi):
     padded = [passages._zero_pad(y, 97 + 2 * passages.WINDOW_PAD)]
     assert np.array_equal(passages._padded_windows(padded, y.size, starts, 97)[0], ref)
     assert np.array_equal(passages._windows(y, starts[:0], 97), ref[:0])
+
+
+@pytest.mark.parametrize("shape", [(204,), (203,), (39, 204), (7, 97), (3, 2), (1,)])
+def test_analytic_envelope_is_scipys_hilbert_magnitude_bit_for_bit(shape):
+    from scipy import signal
+
+    from diagnostics.events.passages import analytic_envelope
+
+    x = np.random.default_rng(shape[-1]).standard_normal(shape)
+    assert np.array_equal(analytic_envelope(x), np.abs(signal.hilbert(x, axis=-1)))
+
+
+def _find_passages_loop(y, *, period_samples, passage_jitter=0.03):
+    """diagnostics.events.passages.find_passages as it was (one search window at a time)."""
+    from diagnostics.events import passages as ps
+
+    p = float(period_samples)
+    energy = np.convolve(y * y, np.ones(ps.ENERGY_SMOOTH_SAMPLES) / ps.ENERGY_SMOOTH_SAMPLES, mode="same")
+    n_bins = max(round(p), ps.MIN_FOLD_BINS)
+    phase = np.floor(np.mod(np.arange(y.size), p) / p * n_bins).astype(int) % n_bins
+    folded = np.bincount(phase, weights=energy, minlength=n_bins)
+    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]],
+                         np.ones(ps.FOLD_SMOOTH_BINS) / ps.FOLD_SMOOTH_BINS, mode="valid")
+    phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
+    reach = passage_jitter * p + ps.EXTRA_REACH_SAMPLES
+    out, k = [], 0
+    while phi + k * p < y.size:
+        c = phi + k * p
+        lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
+        if hi - lo > 2:
+            out.append(lo + int(np.argmax(energy[lo:hi])))
+        k += 1
+    return np.asarray(out, dtype=float)
+
+
+def test_passage_search_windows_at_once_are_the_one_by_one_search():
+    from diagnostics.events import find_passages
+
+    rng = np.random.default_rng(8)
+    for trial in range(100):
+        n = int(rng.integers(8, 3000))
+        y = rng.standard_normal(n)
+        if trial % 3 == 0:  # coarse values: ties inside the search windows
+            y = np.round(y)
+        period = float(rng.uniform(2.0, 400.0))
+        jitter = float(rng.choice([0.0, 0.03, 0.2]))
+        ref = _find_passages_loop(y, period_samples=period, passage_jitter=jitter)
+        got = find_passages(y, period_samples=period, passage_jitter=jitter)
+        assert got.dtype == ref.dtype and np.array_equal(got, ref), trial

@@ -15,15 +15,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
-from diagnostics.events.passages import Passages, _change_point, _windows, average
+from diagnostics.events.passages import Passages, _change_point, _windows, analytic_envelope, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
 from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
 
 __all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
+
+#: Machine epsilon of float64 (lstsq's default rcond per dimension; np.finfo costs microseconds per
+#: call, and _lstsq_stack is called ~90 times per record).
+_EPS = float(np.finfo(float).eps)
 
 try:  # the generalized ufunc behind np.linalg.lstsq (see _lstsq_stack)
     from numpy.linalg._umath_linalg import lstsq as _UMATH_LSTSQ
@@ -87,7 +90,7 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
     step = lowpass_step(settings)
     n = np.arange(passages.length, dtype=float)
     # B: the strongest pulse near the aligned exit
-    env = np.abs(signal.hilbert(template))
+    env = analytic_envelope(template)
     half = EXIT_SEARCH_HALF
     b_c = float(np.argmax(env[pre - half:pre + half + 1]) + pre - half)
     exit_grid = np.arange(b_c - EXIT_GRID_HALF, b_c + EXIT_GRID_HALF + 0.01, EXIT_GRID_STEP)
@@ -234,7 +237,7 @@ def _lstsq_stack(a, b):
     if _UMATH_LSTSQ is None or 0 in a.shape:
         return np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
     m, p = a.shape[-2:]
-    rcond = np.finfo(float).eps * max(m, p)  # lstsq's default
+    rcond = _EPS * max(m, p)  # lstsq's default
     with np.errstate(all="ignore"):
         x = _UMATH_LSTSQ(a, b[..., None], rcond, signature="ddd->ddid")[0][..., 0]
     if not np.isfinite(x).all():  # a failed solve: lstsq's own error (or result) instead

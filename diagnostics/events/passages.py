@@ -9,6 +9,7 @@ sharp pulses while noise drops by √N.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -181,7 +182,8 @@ def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
     out = [None if whole else np.empty((starts.size, length if compact else n_fft)) for _ in padded]
     for a in range(0, starts.size, step):
         first = i[a:a + step] - pad + span  # each row's first sample in the padded record
-        shift = _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft)
+        shift = (_shift_cached(frac.tobytes(), n_fft) if whole
+                 else _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft))
         for k, p in enumerate(padded):
             spec = sfft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1)
             spec *= shift
@@ -191,6 +193,16 @@ def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
             else:
                 out[k][a:a + step] = rows[:, pad:pad + length] if compact else rows
     return out if compact else [o[:, pad:pad + length] for o in out]
+
+
+@functools.lru_cache(maxsize=2)
+def _shift_cached(frac_bytes: bytes, n_fft: int) -> np.ndarray:
+    """The shift phasors of one block of fractional starts (given as their bytes), read-only: the
+    passages' final windows and the refining pass's windows are shifted by the same starts."""
+    frac = np.frombuffer(frac_bytes, dtype=float)
+    shift = _phasors(np.outer(frac, np.arange(n_fft // 2 + 1)), n_fft)
+    shift.setflags(write=False)
+    return shift
 
 
 def _zero_padded_rows(p, first, span, n_fft):
@@ -275,15 +287,23 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
                          mode="valid")
     phi = (int(np.argmax(folded)) + 0.5) / n_bins * p
     reach = passage_jitter * p + EXTRA_REACH_SAMPLES
-    out = []
-    k = 0
-    while phi + k * p < y.size:
-        c = phi + k * p
-        lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
-        if hi - lo > 2:
-            out.append(lo + int(np.argmax(energy[lo:hi])))
-        k += 1
-    return np.asarray(out, dtype=float)
+    # every predicted pulse c = phi + k·p inside the record, searched in [c − reach, c + reach]
+    k = np.arange(math.ceil((y.size - phi) / p) + 1, dtype=float)
+    c = phi + k * p
+    c = c[c < y.size]
+    lo = np.maximum(c - reach, 0).astype(int)
+    hi = np.minimum(c + reach + 1, y.size).astype(int)
+    keep = hi - lo > 2
+    lo, hi = lo[keep], hi[keep]
+    if lo.size == 0:
+        return np.zeros(0)
+    # the first maximum of each search window (np.argmax of energy[lo:hi]), all windows at once:
+    # the samples past a window's end read as -inf
+    width = int((hi - lo).max())
+    padded = np.r_[energy, np.full(width, -np.inf)]
+    rows = sliding_window_view(padded, width)[lo]
+    rows = np.where(np.arange(width)[None, :] < (hi - lo)[:, None], rows, -np.inf)
+    return (lo + np.argmax(rows, axis=1)).astype(float)
 
 
 def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
@@ -301,13 +321,27 @@ def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
         windows = _padded_windows(padded, y.size, anchors - pre, length)[0]
         ref = windows.mean(axis=0)
         if it < N_ENVELOPE_PASSES:
-            env = np.abs(signal.hilbert(windows, axis=1))
-            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else FINE_LAG)
+            env = analytic_envelope(windows)
+            lags = _xcorr_lags(env, analytic_envelope(ref), max_lag if it == 0 else FINE_LAG)
         else:
             # wide enough to undo a slip of one ringing cycle left by the envelope passes
             lags = _xcorr_lags(windows, ref, max(max_lag, CYCLE_LAG) if it < n_iter - 1 else FINE_LAG)
         anchors = anchors + lags
     return anchors
+
+
+def analytic_envelope(x):
+    """``np.abs(scipy.signal.hilbert(x, axis=-1))`` bit for bit, for real ``x``: hilbert's forward
+    transform of a real row is the real transform mirrored, and it then zeroes the mirrored half, so
+    the half is taken from ``rfft`` (half the transform, without the array-API layer; called ~10
+    times per record on the passage windows)."""
+    x = np.asarray(x, float)
+    n = x.shape[-1]
+    spec = np.zeros(x.shape, dtype=complex)
+    spec[..., :n // 2 + 1] = sfft.rfft(x, axis=-1)
+    # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
+    spec[..., 1:(n + 1) // 2] *= 2.0
+    return np.abs(sfft.ifft(spec, axis=-1))
 
 
 def _change_point(y):
