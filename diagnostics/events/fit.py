@@ -173,12 +173,21 @@ def _pair_columns(pulse, n, t_a, t_b):
     values as one :func:`_pair_design` and two ``pulse.derivative`` calls, in contiguous arrays.
     """
     p, dp = pulse.with_derivative(n[None, :] - np.array([[float(t_a)], [float(t_b)]]))
-    return np.column_stack([p[0], p[1]]), dp[0], dp[1]
+    return np.ascontiguousarray(p.T), dp[0], dp[1]  # column_stack's (m, 2) C-ordered copy
 
 
 def _lstsq1(a, b):
-    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for one matrix (see :func:`_lstsq_stack`)."""
-    return _lstsq_stack(a[None], b[None])[0]
+    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for one matrix (see :func:`_lstsq_stack`; the
+    generalized ufunc called on the matrix itself: ~60 calls per record in the joint fits)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    m, p = a.shape
+    if _UMATH_LSTSQ is None or m == 0 or p == 0:
+        return _lstsq_stack(a[None], b[None])[0]
+    with np.errstate(all="ignore"):
+        x = _UMATH_LSTSQ(a, b[:, None], _EPS * max(m, p), signature="ddd->ddid")[0][:, 0]
+    if not np.isfinite(x).all():  # a failed solve: lstsq's own error (or result) instead
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    return x
 
 
 def _pair_rss(y, n, pulse, t_a, t_b):
@@ -213,9 +222,20 @@ def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
 def _runs(inside):
     """``[np.flatnonzero(row) for row in inside]`` for rows that are each one run of consecutive
     True (a window ``lo < n < hi`` over the increasing sample index ``n``)."""
-    count = inside.sum(axis=1)
-    first = np.argmax(inside, axis=1)
+    first, count = _run_bounds(inside)
     return [np.arange(f, f + c) for f, c in zip(first.tolist(), count.tolist(), strict=True)]
+
+
+def _run_bounds(inside):
+    """(first index, length) of each row's run (see :func:`_runs`)."""
+    return np.argmax(inside, axis=1), inside.sum(axis=1)
+
+
+def _runs_of_length(first, count, size):
+    """Rows whose run is ``size`` long and their sample indices ``(rows, size)``: the rows of
+    :func:`_runs` of that length stacked (a run is ``first + arange(size)``)."""
+    sel = np.flatnonzero(count == size)
+    return sel, first[sel][:, None] + np.arange(size)[None, :]
 
 
 def _rss_stack(y, a, coef):
@@ -259,12 +279,11 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
     shares = np.zeros(len(grid))
     heights = np.zeros(len(grid))
     inside = (n[None, :] > grid[:, None] - before) & (n[None, :] < grid[:, None] + after)
-    rows = _runs(inside)
+    first, count = _run_bounds(inside)
     # the onsets whose windows hold the same number of samples are solved as one stack (the
     # same LAPACK solve per window as one call each, without ~450 calls' overhead per record)
-    for n_in in sorted({r.size for r in rows if r.size >= 5}):
-        sel = [i for i, r in enumerate(rows) if r.size == n_in]
-        idx = np.array([rows[i] for i in sel])
+    for n_in in np.unique(count[count >= 5]).tolist():
+        sel, idx = _runs_of_length(first, count, n_in)
         ym_all, rel_all = y[idx], n[idx] - grid[sel][:, None]
         base_all = np.stack([np.ones_like(rel_all), rel_all], axis=-1)
         full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
@@ -316,14 +335,18 @@ def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
 
 def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
     """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
+    jac = np.empty((n.size, 4))
     for _ in range(n_iter):
         design, slope_a, slope_b = _pair_columns(pulse, n, t_a, t_b)
         coef = _lstsq1(design, y)
-        jac = np.column_stack([design, -coef[0] * slope_a, -coef[1] * slope_b])
-        step = _lstsq1(jac, y - design @ coef)
+        # the columns [design, -a·p'(n − tA), -b·p'(n − tB)] written in place (column_stack's numbers)
+        jac[:, :2] = design
+        np.multiply(-coef[0], slope_a, out=jac[:, 2])
+        np.multiply(-coef[1], slope_b, out=jac[:, 3])
+        _, _, d_a, d_b = _lstsq1(jac, y - design @ coef).tolist()
         # a step larger than a sample means the linearisation is not to be trusted: damp it
-        scale = min(1.0, 1.0 / max(abs(step[2]), abs(step[3]), 1e-12))
-        t_a, t_b = t_a + scale * step[2], t_b + scale * step[3]
+        scale = min(1.0, 1.0 / max(abs(d_a), abs(d_b), 1e-12))
+        t_a, t_b = t_a + scale * d_a, t_b + scale * d_b
     return float(t_a), float(t_b)
 
 
@@ -332,23 +355,21 @@ def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
     grid = np.asarray(grid, float)
     margin = settings.fit_margin_samples
     inside = (n[None, :] > grid[:, None] - margin) & (n[None, :] < t_b + margin)
-    rows = _runs(inside)
-    fits = [None] * len(grid)
+    first, count = _run_bounds(inside)
+    rss, coef = np.zeros(grid.size), np.zeros((grid.size, 2))
     # windows of one length solved as one stack (_lstsq_stack: the same solutions as _pair_rss)
-    for size in sorted({r.size for r in rows}):
-        sel = [i for i, r in enumerate(rows) if r.size == size]
-        idx = np.array([rows[i] for i in sel])
+    for size in np.unique(count).tolist():
+        sel, idx = _runs_of_length(first, count, size)
         nn = n[idx]
         design = np.stack([pulse(nn - grid[sel][:, None]), pulse(nn - t_b)], axis=-1)
         yy = y[idx]
-        coefs = _lstsq_stack(design, yy)
-        for j, (i, rss) in enumerate(zip(sel, _rss_stack(yy, design, coefs).tolist(), strict=True)):
-            fits[i] = (rss, coefs[j])
-    best = (math.inf, None, 0.0)
-    for t_a, m, (r, coef) in zip(grid, rows, fits, strict=True):
-        a, b = coef[0], coef[1]
-        # compare windows of different length by the RSS per sample
-        r /= np.intp(m.size)
-        if np.sign(a) == -np.sign(amp_b) and np.sign(b) == np.sign(amp_b) and r < best[0]:
-            best = (r, float(t_a), float(a))
-    return best[1], best[2]
+        coef[sel] = _lstsq_stack(design, yy)
+        rss[sel] = _rss_stack(yy, design, coef[sel])
+    # compare windows of different length by the RSS per sample; the first least one of the onsets
+    # whose A has B's opposite sign (a strict "<" scan from inf: NaN never wins)
+    r = rss / count
+    ok = (np.sign(coef[:, 0]) == -np.sign(amp_b)) & (np.sign(coef[:, 1]) == np.sign(amp_b)) & (r < math.inf)
+    if not ok.any():
+        return None, 0.0
+    j = np.flatnonzero(ok)[np.argmin(r[ok])]
+    return float(grid[j]), float(coef[j, 0])
