@@ -51,6 +51,7 @@ table (:mod:`diagnostics.detection_null`) is regenerated, seeded, by
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -178,9 +179,22 @@ class CombEvidence:
 def _periodogram(xc):
     """One-sided Hann periodogram scaled so its sum is ≈ ``mean(xc²)``."""
     n = xc.size
-    win = np.hanning(n)
+    win, win_energy = _hann(n) if n <= HANN_CACHE_MAX else _hann.__wrapped__(n)
     p = np.abs(sfft.rfft(xc * win)) ** 2
-    return p * (2.0 / (n * np.sum(win**2)))
+    return p * (2.0 / (n * win_energy))
+
+
+#: Periodogram windows up to this length are cached (a long record's, up to its length, are not kept).
+HANN_CACHE_MAX = 1 << 18
+
+
+@functools.lru_cache(maxsize=8)
+def _hann(n):
+    """``np.hanning(n)`` and ``np.sum(np.hanning(n)**2)``, read-only: the same few record lengths recur
+    on every record of a machine (the window's cosines were ~0.1 ms of an 8192-point record)."""
+    win = np.hanning(n)
+    win.setflags(write=False)
+    return win, np.sum(win**2)
 
 
 def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):

@@ -128,3 +128,40 @@ def test_passage_search_windows_at_once_are_the_one_by_one_search():
         ref = _find_passages_loop(y, period_samples=period, passage_jitter=jitter)
         got = find_passages(y, period_samples=period, passage_jitter=jitter)
         assert got.dtype == ref.dtype and np.array_equal(got, ref), trial
+
+
+def _single_scan_loop(y, n, pulse, grid, *, sign=None, half=10.0):
+    """diagnostics.events.fit._single_scan as it was: one grid point at a time."""
+    best = (0.0, None, 0.0)
+    shifted = n[None, :] - np.asarray(grid, float)[:, None]
+    for t, m, row in zip(grid, np.abs(shifted) < half, pulse(shifted), strict=True):
+        v = row[m]
+        vv = v @ v
+        if vv <= 0:
+            continue
+        a = (y[m] @ v) / vv
+        if sign is not None and np.sign(a) != sign:
+            continue
+        gain = a * (y[m] @ v)
+        if gain > best[0]:
+            best = (gain, float(t), float(a))
+    return best
+
+
+def test_exit_scan_at_once_is_the_one_by_one_scan():
+    from diagnostics.events.fit import _single_scan
+    from diagnostics.events.timing import step_pulse
+
+    pulse = step_pulse(EventSettings())
+    rng = np.random.default_rng(12)
+    for trial in range(150):
+        size = int(rng.integers(30, 300))
+        n = np.arange(size, dtype=float)
+        y = rng.normal(size=size) * rng.uniform(0.01, 10.0)
+        if trial % 4 == 0:  # coarse values: exact ties between grid points
+            y = np.round(y)
+        c = rng.uniform(-15.0, size + 15.0)  # grids reaching past the passage's ends too
+        grid = np.arange(c - 4.0, c + 4.01, 0.25)
+        for sign in (None, -1.0, 1.0):
+            ref = _single_scan_loop(y, n, pulse, grid, sign=sign)
+            assert _single_scan(y, n, pulse, grid, sign=sign) == ref, trial

@@ -199,24 +199,31 @@ def _pair_rss(y, n, pulse, t_a, t_b):
 
 def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
     """Best single pulse position on ``grid`` (largest explained energy), optionally of one sign."""
-    best = (0.0, None, 0.0)
     grid = np.asarray(grid, float)
     # every grid point's pulse over the whole passage at once (elementwise: p(n[m] − t) = p(n − t)[m])
     shifted = n[None, :] - grid[:, None]
     inside = np.abs(shifted) < half
     table = pulse(shifted)
-    for t, m, row in zip(grid, inside, table, strict=True):
-        v = row[m]
-        vv = v @ v
-        if vv <= 0:
-            continue
-        a = (y[m] @ v) / vv
-        if sign is not None and np.sign(a) != sign:
-            continue
-        gain = a * (y[m] @ v)
-        if gain > best[0]:
-            best = (gain, float(t), float(a))
-    return best
+    first, count = _run_bounds(inside)
+    vv, yv = np.zeros(grid.size), np.zeros(grid.size)
+    # the points whose windows hold the same number of samples at once: batched matmul makes the
+    # same dot products as one ``v @ v`` and ``y[m] @ v`` each (see _rss_stack)
+    for size in np.unique(count).tolist():
+        sel, idx = _runs_of_length(first, count, size)
+        v, ym = table[sel[:, None], idx], y[idx]
+        vv[sel] = np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0]
+        yv[sel] = np.matmul(ym[:, None, :], v[:, :, None])[:, 0, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = yv / vv
+        gain = a * yv
+    # the first point of largest gain above 0 (a strict "gain > best" scan from 0: NaN never wins)
+    ok = (vv > 0) & (gain > 0)
+    if sign is not None:
+        ok &= np.sign(a) == sign
+    if not ok.any():
+        return 0.0, None, 0.0
+    j = np.flatnonzero(ok)[np.argmax(gain[ok])]
+    return gain[j], float(grid[j]), float(a[j])
 
 
 def _runs(inside):
