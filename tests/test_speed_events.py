@@ -165,3 +165,21 @@ def test_exit_scan_at_once_is_the_one_by_one_scan():
         for sign in (None, -1.0, 1.0):
             ref = _single_scan_loop(y, n, pulse, grid, sign=sign)
             assert _single_scan(y, n, pulse, grid, sign=sign) == ref, trial
+
+
+@pytest.mark.parametrize("shape", [(300,), (2, 150), (2, 30, 5)])
+def test_pulse_read_with_every_point_inside_is_the_masked_read(shape):
+    # the fits' points all lie inside the table: read without masking, the same numbers
+    from diagnostics.events.timing import lowpass_step, step_pulse
+
+    for p in (step_pulse(EventSettings()), lowpass_step(EventSettings())):
+        t = np.random.default_rng(3).uniform(p.tau[0], p.tau[-2], size=shape)
+        t.flat[0] = p.tau[0]  # the table's first point
+        idx = (t - p.tau[0]) / p.step
+        i0 = np.floor(idx).astype(int)
+        fr = idx - i0
+        value, slope = p.with_derivative(t)
+        for got, table in ((value, p.value), (slope, p.slope)):
+            ref = np.where(i0 >= 0, table[i0] * (1.0 - fr) + table[i0 + 1] * fr, 0.0)
+            assert np.array_equal(got, ref)
+        assert np.array_equal(p(t), value) and np.array_equal(p.derivative(t), slope)

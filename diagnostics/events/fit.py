@@ -11,6 +11,7 @@ further above the modes refines them (the trap at L ≈ 1 mm).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -134,8 +135,7 @@ def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: Event
     """
     if settings.refine_highpass_fractions is None or (fit.t_b - fit.t_a) < settings.refine_min_samples:
         return fit
-    refine = EventSettings(highpass_fractions=settings.refine_highpass_fractions,
-                           lowpass_fractions=settings.lowpass_fractions, refine_highpass_fractions=None)
+    refine = _refine_settings(tuple(settings.refine_highpass_fractions), tuple(settings.lowpass_fractions))
     y2 = timing_signal(source, fs, settings=refine)
     windows2 = _windows(y2, passages.anchors - passages.pre, passages.length)
     pulse2 = step_pulse(refine)
@@ -147,6 +147,13 @@ def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: Event
     return dataclasses.replace(fit, t_a=t_a2, t_b=t_b2, amp_a=float(coef2[0]), amp_b=float(coef2[1]),
                                window=window2, pulse=pulse2, y=y2, windows=windows2, template=template,
                                noise_rms=noise_rms)
+
+
+@functools.lru_cache(maxsize=8)
+def _refine_settings(highpass: tuple, lowpass: tuple) -> EventSettings:
+    """The refining pass's timing band (validated once per band, not on every record)."""
+    return EventSettings(highpass_fractions=highpass, lowpass_fractions=lowpass,
+                         refine_highpass_fractions=None)
 
 
 def fit_residual(fit: TwoEventFit) -> float:

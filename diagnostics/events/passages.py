@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 from scipy import fft as sfft
 from scipy import signal
 
@@ -211,11 +211,19 @@ def _zero_padded_rows(p, first, span, n_fft):
     the same numbers, at half the cost of rfft's own padding copy)."""
     out = np.zeros((first.size, n_fft), dtype=p.dtype)
     if first.size and first.min() >= 0 and first.max() <= p.size - span:
-        out[:, :span] = sliding_window_view(p, span)[first]
+        out[:, :span] = _window_view(p, span)[first]
     else:  # rows reaching past the padding (not made by the stage itself): the clipped gather
         idx = first[:, None] + np.arange(span)[None, :]
         out[:, :span] = p[np.clip(idx, 0, p.size - 1)]
     return out
+
+
+def _window_view(x, width):
+    """``sliding_window_view(x, width)`` of a contiguous 1-D ``x`` (read-only rows ``x[i : i + width]``),
+    without its checks: a fifth of its cost, ~30 calls per record."""
+    x = np.ascontiguousarray(x)
+    step = x.strides[0]
+    return as_strided(x, shape=(x.size - width + 1, width), strides=(step, step), writeable=False)
 
 
 def _phasors(bins_times_frac, n_fft):
@@ -245,7 +253,7 @@ def _xcorr_lags(windows, ref, max_lag):
     # was ~10 × the work; the same sums, rounded differently)
     r_pad = np.zeros(size + 2 * max_lag)
     r_pad[max_lag:max_lag + size] = r
-    shifted = np.ascontiguousarray(sliding_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
+    shifted = np.ascontiguousarray(_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
     # in blocks of windows small enough for BLAS to compute each product on the calling thread: its
     # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time)
     step = max(1, XCORR_BLOCK // (size * shifted.shape[1]))
@@ -260,7 +268,7 @@ def peak_lags(c, first_lag=0):
     j = np.argmax(c, axis=1)
     rows = np.arange(c.shape[0])
     inner = (j > 0) & (j < c.shape[1] - 1)
-    jj = np.clip(j, 1, c.shape[1] - 2)
+    jj = np.minimum(np.maximum(j, 1), c.shape[1] - 2)  # np.clip's numbers, without its overhead
     y0, y1, y2 = c[rows, jj - 1], c[rows, jj], c[rows, jj + 1]
     den = y0 - 2 * y1 + y2
     frac = np.where(inner & (den < 0), 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
@@ -301,7 +309,7 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     # the samples past a window's end read as -inf
     width = int((hi - lo).max())
     padded = np.r_[energy, np.full(width, -np.inf)]
-    rows = sliding_window_view(padded, width)[lo]
+    rows = _window_view(padded, width)[lo]
     rows = np.where(np.arange(width)[None, :] < (hi - lo)[:, None], rows, -np.inf)
     return (lo + np.argmax(rows, axis=1)).astype(float)
 

@@ -120,10 +120,13 @@ class StepPulse:
         return tuple(self._read(table, i0, fr, w0, inside) for table in (self.value, self.slope))
 
     def _weights(self, t):
-        """Table index, fraction and inside mask of the points ``t`` (see :meth:`_interp`)."""
+        """Table index, fraction and inside mask of the points ``t`` (see :meth:`_interp`); the mask is
+        None when every point is inside the table (the fits' points nearly always are: no masking)."""
         idx = (np.asarray(t, float) - self.tau[0]) / self.step
         i0 = np.floor(idx)
         inside = (i0 >= 0) & (i0 < self.tau.size - 1)
+        if inside.all():
+            return i0.astype(np.intp), idx - i0, None  # idx − i0: the same exact integer subtracted
         i0 = np.where(inside, i0, 0).astype(np.intp)
         return i0, idx - i0, inside
 
@@ -131,7 +134,7 @@ class StepPulse:
     def _read(table, i0, fr, w0, inside):
         out = table[i0] * w0
         out += table[1:][i0] * fr  # table[i0 + 1] without the index array's copy
-        return np.where(inside, out, 0.0)
+        return out if inside is None else np.where(inside, out, 0.0)
 
     def _interp(self, table, t):
         i0, fr, inside = self._weights(t)
