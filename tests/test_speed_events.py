@@ -1,5 +1,7 @@
-"""The fifth speed pass (the event stage of an 8192-point record) gives the numbers of the forms it
-replaces: only the kept reading is finished, ..."""
+"""The per-record speed pass (issue 12: the event stage of an 8192-point record) gives the numbers of
+the forms it replaces, bit for bit: only the kept reading is finished, the passage windows gathered into
+the padded block, |hilbert| from half a transform, the passage search, the exit scan and the unmasked
+pulse reads."""
 
 from __future__ import annotations
 
