@@ -11,19 +11,23 @@ further above the modes refines them (the trap at L ≈ 1 mm).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
-from diagnostics.events.passages import Passages, _change_point, _windows, average
+from diagnostics.events.passages import Passages, _change_point, _windows, analytic_envelope, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
 from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
 
 __all__ = ["TwoEventFit", "fit_residual", "fit_two_events", "refine_fit"]
+
+#: Machine epsilon of float64 (lstsq's default rcond per dimension; np.finfo costs microseconds per
+#: call, and _lstsq_stack is called ~90 times per record).
+_EPS = float(np.finfo(float).eps)
 
 try:  # the generalized ufunc behind np.linalg.lstsq (see _lstsq_stack)
     from numpy.linalg._umath_linalg import lstsq as _UMATH_LSTSQ
@@ -87,7 +91,7 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
     step = lowpass_step(settings)
     n = np.arange(passages.length, dtype=float)
     # B: the strongest pulse near the aligned exit
-    env = np.abs(signal.hilbert(template))
+    env = analytic_envelope(template)
     half = EXIT_SEARCH_HALF
     b_c = float(np.argmax(env[pre - half:pre + half + 1]) + pre - half)
     exit_grid = np.arange(b_c - EXIT_GRID_HALF, b_c + EXIT_GRID_HALF + 0.01, EXIT_GRID_STEP)
@@ -131,8 +135,7 @@ def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: Event
     """
     if settings.refine_highpass_fractions is None or (fit.t_b - fit.t_a) < settings.refine_min_samples:
         return fit
-    refine = EventSettings(highpass_fractions=settings.refine_highpass_fractions,
-                           lowpass_fractions=settings.lowpass_fractions, refine_highpass_fractions=None)
+    refine = _refine_settings(tuple(settings.refine_highpass_fractions), tuple(settings.lowpass_fractions))
     y2 = timing_signal(source, fs, settings=refine)
     windows2 = _windows(y2, passages.anchors - passages.pre, passages.length)
     pulse2 = step_pulse(refine)
@@ -144,6 +147,13 @@ def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: Event
     return dataclasses.replace(fit, t_a=t_a2, t_b=t_b2, amp_a=float(coef2[0]), amp_b=float(coef2[1]),
                                window=window2, pulse=pulse2, y=y2, windows=windows2, template=template,
                                noise_rms=noise_rms)
+
+
+@functools.lru_cache(maxsize=8)
+def _refine_settings(highpass: tuple, lowpass: tuple) -> EventSettings:
+    """The refining pass's timing band (validated once per band, not on every record)."""
+    return EventSettings(highpass_fractions=highpass, lowpass_fractions=lowpass,
+                         refine_highpass_fractions=None)
 
 
 def fit_residual(fit: TwoEventFit) -> float:
@@ -170,12 +180,21 @@ def _pair_columns(pulse, n, t_a, t_b):
     values as one :func:`_pair_design` and two ``pulse.derivative`` calls, in contiguous arrays.
     """
     p, dp = pulse.with_derivative(n[None, :] - np.array([[float(t_a)], [float(t_b)]]))
-    return np.column_stack([p[0], p[1]]), dp[0], dp[1]
+    return np.ascontiguousarray(p.T), dp[0], dp[1]  # column_stack's (m, 2) C-ordered copy
 
 
 def _lstsq1(a, b):
-    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for one matrix (see :func:`_lstsq_stack`)."""
-    return _lstsq_stack(a[None], b[None])[0]
+    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for one matrix (see :func:`_lstsq_stack`; the
+    generalized ufunc called on the matrix itself: ~60 calls per record in the joint fits)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    m, p = a.shape
+    if _UMATH_LSTSQ is None or m == 0 or p == 0:
+        return _lstsq_stack(a[None], b[None])[0]
+    with np.errstate(all="ignore"):
+        x = _UMATH_LSTSQ(a, b[:, None], _EPS * max(m, p), signature="ddd->ddid")[0][:, 0]
+    if not np.isfinite(x).all():  # a failed solve: lstsq's own error (or result) instead
+        return np.linalg.lstsq(a, b, rcond=None)[0]
+    return x
 
 
 def _pair_rss(y, n, pulse, t_a, t_b):
@@ -187,32 +206,50 @@ def _pair_rss(y, n, pulse, t_a, t_b):
 
 def _single_scan(y, n, pulse, grid, *, sign=None, half=10.0):
     """Best single pulse position on ``grid`` (largest explained energy), optionally of one sign."""
-    best = (0.0, None, 0.0)
     grid = np.asarray(grid, float)
     # every grid point's pulse over the whole passage at once (elementwise: p(n[m] − t) = p(n − t)[m])
     shifted = n[None, :] - grid[:, None]
     inside = np.abs(shifted) < half
     table = pulse(shifted)
-    for t, m, row in zip(grid, inside, table, strict=True):
-        v = row[m]
-        vv = v @ v
-        if vv <= 0:
-            continue
-        a = (y[m] @ v) / vv
-        if sign is not None and np.sign(a) != sign:
-            continue
-        gain = a * (y[m] @ v)
-        if gain > best[0]:
-            best = (gain, float(t), float(a))
-    return best
+    first, count = _run_bounds(inside)
+    vv, yv = np.zeros(grid.size), np.zeros(grid.size)
+    # the points whose windows hold the same number of samples at once: batched matmul makes the
+    # same dot products as one ``v @ v`` and ``y[m] @ v`` each (see _rss_stack)
+    for size in np.unique(count).tolist():
+        sel, idx = _runs_of_length(first, count, size)
+        v, ym = table[sel[:, None], idx], y[idx]
+        vv[sel] = np.matmul(v[:, None, :], v[:, :, None])[:, 0, 0]
+        yv[sel] = np.matmul(ym[:, None, :], v[:, :, None])[:, 0, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = yv / vv
+        gain = a * yv
+    # the first point of largest gain above 0 (a strict "gain > best" scan from 0: NaN never wins)
+    ok = (vv > 0) & (gain > 0)
+    if sign is not None:
+        ok &= np.sign(a) == sign
+    if not ok.any():
+        return 0.0, None, 0.0
+    j = np.flatnonzero(ok)[np.argmax(gain[ok])]
+    return gain[j], float(grid[j]), float(a[j])
 
 
 def _runs(inside):
     """``[np.flatnonzero(row) for row in inside]`` for rows that are each one run of consecutive
     True (a window ``lo < n < hi`` over the increasing sample index ``n``)."""
-    count = inside.sum(axis=1)
-    first = np.argmax(inside, axis=1)
+    first, count = _run_bounds(inside)
     return [np.arange(f, f + c) for f, c in zip(first.tolist(), count.tolist(), strict=True)]
+
+
+def _run_bounds(inside):
+    """(first index, length) of each row's run (see :func:`_runs`)."""
+    return np.argmax(inside, axis=1), inside.sum(axis=1)
+
+
+def _runs_of_length(first, count, size):
+    """Rows whose run is ``size`` long and their sample indices ``(rows, size)``: the rows of
+    :func:`_runs` of that length stacked (a run is ``first + arange(size)``)."""
+    sel = np.flatnonzero(count == size)
+    return sel, first[sel][:, None] + np.arange(size)[None, :]
 
 
 def _rss_stack(y, a, coef):
@@ -234,7 +271,7 @@ def _lstsq_stack(a, b):
     if _UMATH_LSTSQ is None or 0 in a.shape:
         return np.array([np.linalg.lstsq(ai, bi, rcond=None)[0] for ai, bi in zip(a, b, strict=True)])
     m, p = a.shape[-2:]
-    rcond = np.finfo(float).eps * max(m, p)  # lstsq's default
+    rcond = _EPS * max(m, p)  # lstsq's default
     with np.errstate(all="ignore"):
         x = _UMATH_LSTSQ(a, b[..., None], rcond, signature="ddd->ddid")[0][..., 0]
     if not np.isfinite(x).all():  # a failed solve: lstsq's own error (or result) instead
@@ -256,12 +293,11 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
     shares = np.zeros(len(grid))
     heights = np.zeros(len(grid))
     inside = (n[None, :] > grid[:, None] - before) & (n[None, :] < grid[:, None] + after)
-    rows = _runs(inside)
+    first, count = _run_bounds(inside)
     # the onsets whose windows hold the same number of samples are solved as one stack (the
     # same LAPACK solve per window as one call each, without ~450 calls' overhead per record)
-    for n_in in sorted({r.size for r in rows if r.size >= 5}):
-        sel = [i for i, r in enumerate(rows) if r.size == n_in]
-        idx = np.array([rows[i] for i in sel])
+    for n_in in np.unique(count[count >= 5]).tolist():
+        sel, idx = _runs_of_length(first, count, n_in)
         ym_all, rel_all = y[idx], n[idx] - grid[sel][:, None]
         base_all = np.stack([np.ones_like(rel_all), rel_all], axis=-1)
         full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
@@ -313,14 +349,18 @@ def _fit_pair(template, pulse, t_a0, t_b0, margin, *, max_move):
 
 def _gauss_newton(y, n, pulse, t_a, t_b, n_iter=3):
     """A few Gauss–Newton steps of the two-pulse fit from (t_a, t_b)."""
+    jac = np.empty((n.size, 4))
     for _ in range(n_iter):
         design, slope_a, slope_b = _pair_columns(pulse, n, t_a, t_b)
         coef = _lstsq1(design, y)
-        jac = np.column_stack([design, -coef[0] * slope_a, -coef[1] * slope_b])
-        step = _lstsq1(jac, y - design @ coef)
+        # the columns [design, -a·p'(n − tA), -b·p'(n − tB)] written in place (column_stack's numbers)
+        jac[:, :2] = design
+        np.multiply(-coef[0], slope_a, out=jac[:, 2])
+        np.multiply(-coef[1], slope_b, out=jac[:, 3])
+        _, _, d_a, d_b = _lstsq1(jac, y - design @ coef).tolist()
         # a step larger than a sample means the linearisation is not to be trusted: damp it
-        scale = min(1.0, 1.0 / max(abs(step[2]), abs(step[3]), 1e-12))
-        t_a, t_b = t_a + scale * step[2], t_b + scale * step[3]
+        scale = min(1.0, 1.0 / max(abs(d_a), abs(d_b), 1e-12))
+        t_a, t_b = t_a + scale * d_a, t_b + scale * d_b
     return float(t_a), float(t_b)
 
 
@@ -329,23 +369,21 @@ def _scan_entry(y, n, pulse, t_b, amp_b, grid, settings):
     grid = np.asarray(grid, float)
     margin = settings.fit_margin_samples
     inside = (n[None, :] > grid[:, None] - margin) & (n[None, :] < t_b + margin)
-    rows = _runs(inside)
-    fits = [None] * len(grid)
+    first, count = _run_bounds(inside)
+    rss, coef = np.zeros(grid.size), np.zeros((grid.size, 2))
     # windows of one length solved as one stack (_lstsq_stack: the same solutions as _pair_rss)
-    for size in sorted({r.size for r in rows}):
-        sel = [i for i, r in enumerate(rows) if r.size == size]
-        idx = np.array([rows[i] for i in sel])
+    for size in np.unique(count).tolist():
+        sel, idx = _runs_of_length(first, count, size)
         nn = n[idx]
         design = np.stack([pulse(nn - grid[sel][:, None]), pulse(nn - t_b)], axis=-1)
         yy = y[idx]
-        coefs = _lstsq_stack(design, yy)
-        for j, (i, rss) in enumerate(zip(sel, _rss_stack(yy, design, coefs).tolist(), strict=True)):
-            fits[i] = (rss, coefs[j])
-    best = (math.inf, None, 0.0)
-    for t_a, m, (r, coef) in zip(grid, rows, fits, strict=True):
-        a, b = coef[0], coef[1]
-        # compare windows of different length by the RSS per sample
-        r /= np.intp(m.size)
-        if np.sign(a) == -np.sign(amp_b) and np.sign(b) == np.sign(amp_b) and r < best[0]:
-            best = (r, float(t_a), float(a))
-    return best[1], best[2]
+        coef[sel] = _lstsq_stack(design, yy)
+        rss[sel] = _rss_stack(yy, design, coef[sel])
+    # compare windows of different length by the RSS per sample; the first least one of the onsets
+    # whose A has B's opposite sign (a strict "<" scan from inf: NaN never wins)
+    r = rss / count
+    ok = (np.sign(coef[:, 0]) == -np.sign(amp_b)) & (np.sign(coef[:, 1]) == np.sign(amp_b)) & (r < math.inf)
+    if not ok.any():
+        return None, 0.0
+    j = np.flatnonzero(ok)[np.argmin(r[ok])]
+    return float(grid[j]), float(coef[j, 0])

@@ -9,11 +9,12 @@ sharp pulses while noise drops by √N.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 from scipy import fft as sfft
 from scipy import signal
 
@@ -138,6 +139,8 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
 #: Complex spectrum bins :func:`_windows_of` shifts at once: the passages of a long record come in
 #: blocks (each row is transformed alone either way), bounding the (passages × bins) temporaries.
 WINDOW_BLOCK = 1 << 19
+#: Samples read beyond each end of a window by its band-limited fractional shift (:func:`_windows`).
+WINDOW_PAD = 16
 #: Records longer than this keep their passage windows as compact arrays (see :func:`_windows_of`).
 COMPACT_WINDOWS_MIN_SAMPLES = 1 << 18
 #: Records longer than this take the shift phasors from products of two short tables
@@ -145,41 +148,93 @@ COMPACT_WINDOWS_MIN_SAMPLES = 1 << 18
 TABLE_PHASORS_MIN_SAMPLES = 1 << 17
 
 
-def _windows(y, starts, length, pad=16):
+def _windows(y, starts, length, pad=WINDOW_PAD):
     """Rows ``y[s : s + length]`` for fractional starts ``s`` (band-limited FFT shift, batched)."""
     return _windows_of((y,), starts, length, pad)[0]
 
 
-def _windows_of(ys, starts, length, pad=16):
+def _windows_of(ys, starts, length, pad=WINDOW_PAD):
     """:func:`_windows` of several records at the same starts (the shift phasors computed once)."""
+    span = length + 2 * pad
+    return _padded_windows([_zero_pad(y, span) for y in ys], ys[0].size, starts, length, pad)
+
+
+def _zero_pad(y, span):
+    """``np.pad(y, (span, span))``: ``span`` zeros on each side (a fifth of np.pad's cost, paid ~14
+    times per record)."""
+    p = np.zeros(y.size + 2 * span, dtype=y.dtype)
+    p[span:span + y.size] = y
+    return p
+
+
+def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
+    """:func:`_windows_of` of records of ``n`` samples already zero-padded by :func:`_zero_pad` with
+    ``span = length + 2·pad`` (the alignment shifts one record five times: it is padded once)."""
     starts = np.asarray(starts, float)
     i = np.floor(starts).astype(int)
     frac = starts - i
     span = length + 2 * pad
     n_fft = sfft.next_fast_len(2 * span, real=True)
     n_bins = n_fft // 2 + 1
-    padded = [np.pad(y, (span, span)) for y in ys]
     # a long record's windows are kept compact (only the window's samples of each transform: 2/5 of
     # the memory, ~0.4 GB less at 10^7 samples); a shorter one's rows stay views into the whole
     # inverse transforms, laid out as they always were
-    compact = ys[0].size > COMPACT_WINDOWS_MIN_SAMPLES
-    out = [np.empty((starts.size, length if compact else n_fft)) for _ in ys]
+    compact = n > COMPACT_WINDOWS_MIN_SAMPLES
     step = max(1, WINDOW_BLOCK // n_bins)
-    tables = ys[0].size > TABLE_PHASORS_MIN_SAMPLES
+    whole = 0 < starts.size <= step and not compact
+    tables = n > TABLE_PHASORS_MIN_SAMPLES
+    out = [None if whole else np.empty((starts.size, length if compact else n_fft)) for _ in padded]
     for a in range(0, starts.size, step):
-        idx = (i[a:a + step] - pad + span)[:, None] + np.arange(span)[None, :]
-        shift = (_table_phasors(frac[a:a + step], n_bins, n_fft) if tables
-                 else _phasors(np.outer(frac[a:a + step], np.arange(n_bins)), n_fft))
-        for p, o in zip(padded, out, strict=True):
-            # the rows gathered straight into the zero-padded transform input (the numbers of
-            # ``rfft(p[clip(idx)], n_fft)``, one copy fewer)
-            buf = np.zeros((idx.shape[0], n_fft))
-            np.take(p, idx, out=buf[:, :span], mode="clip")
-            spec = sfft.rfft(buf, axis=1, overwrite_x=True)
+        first = i[a:a + step] - pad + span  # each row's first sample in the padded record
+        shift = (_shift_cached(frac.tobytes(), n_fft, tables) if whole
+                 else _shift_phasors(frac[a:a + step], n_bins, n_fft, tables))
+        for k, p in enumerate(padded):
+            spec = sfft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1, overwrite_x=True)
             spec *= shift
             rows = sfft.irfft(spec, n_fft, axis=1, overwrite_x=True)
-            o[a:a + step] = rows[:, pad:pad + length] if compact else rows
+            if whole:  # one block: the inverse transforms are the output
+                out[k] = rows
+            else:
+                out[k][a:a + step] = rows[:, pad:pad + length] if compact else rows
     return out if compact else [o[:, pad:pad + length] for o in out]
+
+
+def _shift_phasors(frac, n_bins, n_fft, tables):
+    """The fractional-shift phasors ``exp(2πi·f·b/n_fft)`` of starts ``frac`` (rows) and bins
+    ``b < n_bins``: from two short tables on long records (:func:`_table_phasors`), else exactly."""
+    if tables:
+        return _table_phasors(frac, n_bins, n_fft)
+    return _phasors(np.outer(frac, np.arange(n_bins)), n_fft)
+
+
+@functools.lru_cache(maxsize=2)
+def _shift_cached(frac_bytes: bytes, n_fft: int, tables: bool) -> np.ndarray:
+    """The shift phasors of one block of fractional starts (given as their bytes), read-only: the
+    passages' final windows and the refining pass's windows are shifted by the same starts."""
+    shift = _shift_phasors(np.frombuffer(frac_bytes, dtype=float), n_fft // 2 + 1, n_fft, tables)
+    shift.setflags(write=False)
+    return shift
+
+
+def _zero_padded_rows(p, first, span, n_fft):
+    """Rows ``p[f : f + span]`` (indices clipped to ``p``) followed by zeros to ``n_fft`` samples: what
+    ``rfft(rows, n_fft)`` zero-pads itself, gathered straight into the padded block (the transform of
+    the same numbers, at half the cost of rfft's own padding copy)."""
+    out = np.zeros((first.size, n_fft), dtype=p.dtype)
+    if first.size and first.min() >= 0 and first.max() <= p.size - span:
+        out[:, :span] = _window_view(p, span)[first]
+    else:  # rows reaching past the padding (not made by the stage itself): the clipped gather
+        idx = first[:, None] + np.arange(span)[None, :]
+        out[:, :span] = p[np.clip(idx, 0, p.size - 1)]
+    return out
+
+
+def _window_view(x, width):
+    """``sliding_window_view(x, width)`` of a contiguous 1-D ``x`` (read-only rows ``x[i : i + width]``),
+    without its checks: a fifth of its cost, ~30 calls per record."""
+    x = np.ascontiguousarray(x)
+    step = x.strides[0]
+    return as_strided(x, shape=(x.size - width + 1, width), strides=(step, step), writeable=False)
 
 
 def _phasors(bins_times_frac, n_fft):
@@ -225,7 +280,7 @@ def _xcorr_lags(windows, ref, max_lag):
     # was ~10 × the work; the same sums, rounded differently)
     r_pad = np.zeros(size + 2 * max_lag)
     r_pad[max_lag:max_lag + size] = r
-    shifted = np.ascontiguousarray(sliding_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
+    shifted = np.ascontiguousarray(_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
     # in blocks of windows small enough for BLAS to compute each product on the calling thread: its
     # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time)
     step = max(1, XCORR_BLOCK // (size * shifted.shape[1]))
@@ -240,7 +295,7 @@ def peak_lags(c, first_lag=0):
     j = np.argmax(c, axis=1)
     rows = np.arange(c.shape[0])
     inner = (j > 0) & (j < c.shape[1] - 1)
-    jj = np.clip(j, 1, c.shape[1] - 2)
+    jj = np.minimum(np.maximum(j, 1), c.shape[1] - 2)  # np.clip's numbers, without its overhead
     y0, y1, y2 = c[rows, jj - 1], c[rows, jj], c[rows, jj + 1]
     den = y0 - 2 * y1 + y2
     frac = np.where(inner & (den < 0), 0.5 * (y0 - y2) / np.where(den < 0, den, -1.0), 0.0)
@@ -265,16 +320,30 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     n_bins = max(round(p), MIN_FOLD_BINS)
     phi = (int(np.argmax(_fold(energy, p, n_bins))) + 0.5) / n_bins * p
     reach = passage_jitter * p + EXTRA_REACH_SAMPLES
-    centres = phi + np.arange(math.ceil((y.size - phi) / p)) * p
+    # every predicted pulse c = phi + k·p inside the record (moved with the speed where it drifts),
+    # searched in [c − reach, c + reach]
+    c = phi + np.arange(math.ceil((y.size - phi) / p) + 1, dtype=float) * p
+    c = c[c < y.size]
     t_block, drift, followed = fold_phase_track(energy, p, n_bins, phi)
-    if followed and np.max(np.abs(drift)) > reach:
-        centres = centres + np.interp(centres, t_block, drift)
-    out = []
-    for c in centres:
-        lo, hi = int(max(c - reach, 0)), int(min(c + reach + 1, y.size))
-        if hi - lo > 2:
-            out.append(lo + int(np.argmax(energy[lo:hi])))
-    return np.unique(np.asarray(out, dtype=float))
+    followed = followed and np.max(np.abs(drift)) > reach
+    if followed:
+        c = c + np.interp(c, t_block, drift)
+        c = c[c < y.size]
+    lo = np.maximum(c - reach, 0).astype(int)
+    hi = np.minimum(c + reach + 1, y.size).astype(int)
+    keep = hi - lo > 2
+    lo, hi = lo[keep], hi[keep]
+    if lo.size == 0:
+        return np.zeros(0)
+    # the first maximum of each search window (np.argmax of energy[lo:hi]), all windows at once:
+    # the samples past a window's end read as -inf
+    width = int((hi - lo).max())
+    padded = np.r_[energy, np.full(width, -np.inf)]
+    rows = _window_view(padded, width)[lo]
+    rows = np.where(np.arange(width)[None, :] < (hi - lo)[:, None], rows, -np.inf)
+    found = (lo + np.argmax(rows, axis=1)).astype(float)
+    # neighbouring searches of a followed track may find the same pulse: each is kept once
+    return np.unique(found) if followed else found
 
 
 #: Speed tracking of :func:`fold_phase_track`: periods per block (blocks overlap by half), and the
@@ -358,17 +427,32 @@ def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
     T_AB.
     """
     anchors = np.asarray(anchors, float)
+    padded = [_zero_pad(y, length + 2 * WINDOW_PAD)]
     for it in range(n_iter):
-        windows = _windows(y, anchors - pre, length)
+        windows = _padded_windows(padded, y.size, anchors - pre, length)[0]
         ref = windows.mean(axis=0)
         if it < N_ENVELOPE_PASSES:
-            env = np.abs(signal.hilbert(windows, axis=1))
-            lags = _xcorr_lags(env, np.abs(signal.hilbert(ref)), max_lag if it == 0 else FINE_LAG)
+            env = analytic_envelope(windows)
+            lags = _xcorr_lags(env, analytic_envelope(ref), max_lag if it == 0 else FINE_LAG)
         else:
             # wide enough to undo a slip of one ringing cycle left by the envelope passes
             lags = _xcorr_lags(windows, ref, max(max_lag, CYCLE_LAG) if it < n_iter - 1 else FINE_LAG)
         anchors = anchors + lags
     return anchors
+
+
+def analytic_envelope(x):
+    """``np.abs(scipy.signal.hilbert(x, axis=-1))`` bit for bit, for real ``x``: hilbert's forward
+    transform of a real row is the real transform mirrored, and it then zeroes the mirrored half, so
+    the half is taken from ``rfft`` (half the transform, without the array-API layer; called ~10
+    times per record on the passage windows)."""
+    x = np.asarray(x, float)
+    n = x.shape[-1]
+    spec = np.zeros(x.shape, dtype=complex)
+    spec[..., :n // 2 + 1] = sfft.rfft(x, axis=-1)
+    # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
+    spec[..., 1:(n + 1) // 2] *= 2.0
+    return np.abs(sfft.ifft(spec, axis=-1))
 
 
 def _change_point(y):
