@@ -113,10 +113,11 @@ def test_find_passages_follows_a_slow_speed_fluctuation(monkeypatch):
         m.setattr(passages, "TRACK_MIN_BLOCKS", 10**9)  # the constant-period prediction alone
         assert hits() < 0.6
     energy = np.convolve(x * x, np.ones(3) / 3, mode="same")
-    from diagnostics.events.passages import _fold, fold_phase_track
+    from diagnostics.events.passages import _fold, _phase_bins, fold_phase_track
 
-    phi = int(np.argmax(_fold(energy, 250.0, 250))) + 0.5
-    _, offsets, followed = fold_phase_track(energy, 250.0, 250, phi)
+    phase = _phase_bins(energy.size, 250.0, 250)
+    phi = int(np.argmax(_fold(energy, phase, 250))) + 0.5
+    _, offsets, followed = fold_phase_track(energy, phase, 250.0, 250, phi)
     assert followed and np.ptp(offsets) == pytest.approx(60.0, abs=12.0)
 
 
@@ -124,14 +125,15 @@ def test_find_passages_follows_a_slow_speed_fluctuation(monkeypatch):
 def test_find_passages_keeps_the_constant_period_without_drift(seed):
     # no drift: whatever the noise, the track is not followed and the picks are the constant-period
     # prediction's (a noisy track would gain only what chasing noise gains)
-    from diagnostics.events.passages import _fold, fold_phase_track
+    from diagnostics.events.passages import _fold, _phase_bins, fold_phase_track
 
     rng = np.random.default_rng(seed)
     for noise in (0.05, 0.6, 3.0):
         x, _ = _drifting_train(rng, n_periods=120, period=203.0, drift_samples=0.0, noise=noise)
         energy = np.convolve(x * x, np.ones(3) / 3, mode="same")
-        phi = (int(np.argmax(_fold(energy, 203.0, 203))) + 0.5) / 203 * 203.0
-        assert not fold_phase_track(energy, 203.0, 203, phi)[2]
+        phase = _phase_bins(energy.size, 203.0, 203)
+        phi = (int(np.argmax(_fold(energy, phase, 203))) + 0.5) / 203 * 203.0
+        assert not fold_phase_track(energy, phase, 203.0, 203, phi)[2]
 
 
 def test_reject_outliers():

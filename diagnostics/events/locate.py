@@ -87,13 +87,16 @@ def _readings(raw, fs, period, settings):
             # passage, whose noise is N times lower
             peak = resonance_peak(plain.template_raw, settings, period_samples=TEMPLATE_PERIOD_SAMPLES)
         if peak is not None:
-            return _with_inversion(raw, fs, period, settings, plain, peak, estimate, finish)
+            kept, extra = _with_inversion(raw, fs, period, settings, plain, peak, estimate)
+            plain = None  # the reading not kept is released before the kept one is finished
+            return dataclasses.replace(finish(kept), **extra)
     if plain is None:  # no reading at all: the plain one's reason (bug: was an AttributeError)
         raise error
     return finish(plain)
 
 
-def _with_inversion(raw, fs, period, settings, plain, peak, estimate, finish):
+def _with_inversion(raw, fs, period, settings, plain, peak, estimate):
+    """(the reading kept, the fields it carries of the other) when a resonance candidate is tried."""
     nu0, q, peak_ratio = peak
     if plain is not None:
         # the averaged passage rings with the resonance after B: its pole pair is measured there far
@@ -106,12 +109,11 @@ def _with_inversion(raw, fs, period, settings, plain, peak, estimate, finish):
     except SignalError:
         if plain is None:
             raise
-        return finish(plain)
+        return plain, {}
     if plain is None or settings.invert_resonance == "always":
-        return finish(inverted)
+        return inverted, {}
     # with and without inverting the resonance: keep the reading the pulse model explains best, and
     # remember the other one (when they disagree the events depend on the inversion)
     best, other = sorted((plain, inverted), key=lambda r: r.fit_residual)
-    return dataclasses.replace(finish(best), alternative_t_ab_s=other.template_t_ab_s,
-                               alternative_fit_residual=other.fit_residual,
-                               resonance_candidate={"frequency_hz": nu0 * fs, "q": q, "ratio": peak_ratio})
+    return best, dict(alternative_t_ab_s=other.template_t_ab_s, alternative_fit_residual=other.fit_residual,
+                      resonance_candidate={"frequency_hz": nu0 * fs, "q": q, "ratio": peak_ratio})

@@ -318,13 +318,14 @@ def find_passages(y, *, period_samples: float, passage_jitter: float = 0.03):
     p = float(period_samples)
     energy = np.convolve(y * y, np.ones(ENERGY_SMOOTH_SAMPLES) / ENERGY_SMOOTH_SAMPLES, mode="same")
     n_bins = max(round(p), MIN_FOLD_BINS)
-    phi = (int(np.argmax(_fold(energy, p, n_bins))) + 0.5) / n_bins * p
+    phase = _phase_bins(energy.size, p, n_bins)
+    phi = (int(np.argmax(_fold(energy, phase, n_bins))) + 0.5) / n_bins * p
     reach = passage_jitter * p + EXTRA_REACH_SAMPLES
     # every predicted pulse c = phi + k·p inside the record (moved with the speed where it drifts),
     # searched in [c − reach, c + reach]
     c = phi + np.arange(math.ceil((y.size - phi) / p) + 1, dtype=float) * p
     c = c[c < y.size]
-    t_block, drift, followed = fold_phase_track(energy, p, n_bins, phi)
+    t_block, drift, followed = fold_phase_track(energy, phase, p, n_bins, phi)
     followed = followed and np.max(np.abs(drift)) > reach
     if followed:
         c = c + np.interp(c, t_block, drift)
@@ -358,20 +359,24 @@ TRACK_MIN_BLOCKS = 8
 TRACK_MIN_GAIN = 4.0
 
 
-def _fold(energy, p, n_bins, start=0):
-    """Energy folded at period ``p`` (``n_bins`` phase bins, the phase of sample 0 at 0), smoothed
-    circularly over :data:`FOLD_SMOOTH_BINS`; ``energy`` starts at sample ``start``."""
-    t = np.arange(start, start + energy.size)
-    phase = np.floor(np.mod(t, p) / p * n_bins).astype(int) % n_bins
+def _phase_bins(n, p, n_bins):
+    """Phase bin (of ``n_bins`` per period ``p``, the phase of sample 0 at 0) of samples ``0 … n−1``."""
+    return np.floor(np.mod(np.arange(n), p) / p * n_bins).astype(np.int32) % np.int32(n_bins)
+
+
+def _fold(energy, phase, n_bins):
+    """Energy folded by phase bin (:func:`_phase_bins`), smoothed circularly over
+    :data:`FOLD_SMOOTH_BINS`."""
     folded = np.bincount(phase, weights=energy, minlength=n_bins)
     return np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
                        mode="valid")
 
 
-def fold_phase_track(energy, period_samples, n_bins, phase0):
+def fold_phase_track(energy, phase, period_samples, n_bins, phase0):
     """The pulses' phase through the record, and whether it is followed.
 
-    The energy is folded in half-overlapping blocks of :data:`TRACK_BLOCK_PERIODS` periods; the
+    The energy (``phase``: each sample's phase bin, :func:`_phase_bins`) is folded in
+    half-overlapping blocks of :data:`TRACK_BLOCK_PERIODS` periods; the
     track is the path through the blocks' folded profiles (each over its median) with the largest
     total that moves by at most ``TRACK_MAX_SPEED_DEVIATION`` of the period per period between
     blocks (dynamic programming): a slow speed change is followed, a block whose own peak is noise
@@ -387,26 +392,27 @@ def fold_phase_track(energy, period_samples, n_bins, phase0):
     followed : bool
     """
     p = float(period_samples)
-    length = int(TRACK_BLOCK_PERIODS * p)
-    hop = length // 2
-    starts = range(0, energy.size - length + 1, max(hop, 1))
-    if length < 1 or len(starts) < TRACK_MIN_BLOCKS:
+    hop = int(TRACK_BLOCK_PERIODS * p) // 2
+    n_chunks = energy.size // hop if hop > 0 else 0
+    if n_chunks - 1 < TRACK_MIN_BLOCKS:
         return np.array([]), np.array([]), False
-    scores = np.array([_fold(energy[a:a + length], p, n_bins, a) for a in starts])
+    scores = _block_folds(energy, phase, n_bins, hop, n_chunks)
     scores = scores / (np.median(scores, axis=1, keepdims=True) + 1e-300)
     noise = 1.4826 * np.median(np.abs(scores - 1.0), axis=1)
     step = max(1, int(TRACK_MAX_SPEED_DEVIATION * hop / p * n_bins))
-    # best total score ending in each bin, the previous block's bin circularly within ±step
-    total, back = scores[0].copy(), []
-    moves = np.arange(-step, step + 1)
-    for row in scores[1:]:
-        cand = np.stack([np.roll(total, m) for m in moves])  # cand[i, b] = total[b - moves[i]]
-        best = np.argmax(cand, axis=0)
-        back.append(best)
-        total = row + cand[best, np.arange(n_bins)]
-    path = [int(np.argmax(total))]
-    for best in reversed(back):
-        path.append((path[-1] - moves[best[path[-1]]]) % n_bins)
+    # best total score ending in each bin, from the previous block's bin within ±step (circular):
+    # a running maximum over the 2·step + 1 bins around each bin
+    total, back = scores[0].copy(), np.empty((scores.shape[0] - 1, n_bins), dtype=np.intp)
+    for j, row in enumerate(scores[1:]):
+        around = _window_view(np.concatenate((total[-step:], total, total[:step])), 2 * step + 1)
+        best = np.argmax(around, axis=1)  # 0 ↔ bin b − step, …
+        back[j] = best
+        total = row + around[np.arange(n_bins), best]
+    b = int(np.argmax(total))
+    path = [b]
+    for best in back[::-1]:
+        b = (b + int(best[b]) - step) % n_bins
+        path.append(b)
     bins = np.asarray(path[::-1])
     rows = np.arange(bins.size)
     gain = scores[rows, bins].sum() - scores[rows, int(phase0 / p * n_bins) % n_bins].sum()
@@ -414,7 +420,27 @@ def fold_phase_track(energy, period_samples, n_bins, phase0):
     # unwrap along the track (it moves by at most `step` bins per block), then centre on phase0
     offset = np.unwrap(offset / p * 2 * np.pi) * p / (2 * np.pi)
     offset -= p * np.round(np.median(offset) / p)
-    return np.asarray(starts, float) + length / 2, offset, bool(gain > TRACK_MIN_GAIN * noise.sum())
+    return hop * (np.arange(bins.size) + 1.0), offset, bool(gain > TRACK_MIN_GAIN * noise.sum())
+
+
+#: Samples :func:`_block_folds` indexes at once (bounds its index array on a long record).
+FOLD_SEGMENT = 1 << 20
+
+
+def _block_folds(energy, phase, n_bins, hop, n_chunks):
+    """:func:`_fold` of every block ``energy[j·hop : (j + 2)·hop]``, ``j < n_chunks − 1``: (blocks,
+    n_bins). Each run of ``hop`` samples is folded once, and a block is the sum of two neighbouring
+    runs."""
+    runs = np.empty((n_chunks, n_bins))
+    per = max(1, FOLD_SEGMENT // hop)  # runs folded at once (bounds the index array)
+    for a in range(0, n_chunks, per):
+        k = min(per, n_chunks - a)
+        sl = slice(a * hop, (a + k) * hop)
+        idx = np.repeat(np.arange(k, dtype=np.intp) * n_bins, hop) + phase[sl]
+        runs[a:a + k] = np.bincount(idx, weights=energy[sl], minlength=k * n_bins).reshape(k, n_bins)
+    blocks = runs[:-1] + runs[1:]
+    padded = np.concatenate([blocks[:, -2:], blocks, blocks[:, :2]], axis=1)
+    return sum(padded[:, k:k + n_bins] for k in range(FOLD_SMOOTH_BINS)) / FOLD_SMOOTH_BINS
 
 
 def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):

@@ -10,6 +10,7 @@ more module with the same functions next to this one.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,9 +82,16 @@ def fit_reading(source, fs, period, settings: EventSettings, resonance: dict | N
     fit = refine_fit(source, fs, passages, fit_two_events(y, passages, period, settings), settings)
     influence = passage_influence(fit)
     inlier = inlier_fit(fit, influence, settings)
+    # the reading keeps its passages' anchors and averages, not their windows (the fit holds the
+    # ones the bootstrap resamples): two readings are alive while one is chosen, and at 10^7
+    # samples each passage matrix is ~130 MB
+    kept = dataclasses.replace(passages, windows=_NO_WINDOWS, raw_windows=_NO_WINDOWS)
     return Reading(fs=fs, period=period, settings=settings, resonance=resonance,
-                   notes=(*notes, *fit.notes, *inlier.notes), passages=passages, fit=fit,
+                   notes=(*notes, *fit.notes, *inlier.notes), passages=kept, fit=fit,
                    influence=influence, inlier=inlier, fit_residual=fit_residual(fit))
+
+
+_NO_WINDOWS = np.empty((0, 0))
 
 
 def finish(reading: Reading) -> EventAnalysis:
