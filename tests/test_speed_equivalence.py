@@ -312,20 +312,9 @@ def test_only_long_bands_get_a_fast_envelope_length():
 
 
 def test_windows_in_blocks_and_pairs_are_the_plain_windows(monkeypatch):
-    from scipy import fft as sfft
+    from test_speed_events import _plain_windows as plain  # passages._windows as it was
 
     from diagnostics.events import passages
-
-    def plain(y, starts, length, pad=16):  # diagnostics.events.passages._windows as it was
-        i = np.floor(starts).astype(int)
-        frac = starts - i
-        span = length + 2 * pad
-        padded = np.pad(y, (span, span))
-        idx = (i - pad + span)[:, None] + np.arange(span)[None, :]
-        n_fft = sfft.next_fast_len(2 * span, real=True)
-        spec = sfft.rfft(padded[np.clip(idx, 0, padded.size - 1)], n_fft, axis=1)
-        spec *= np.exp(2j * np.pi * np.outer(frac, np.arange(spec.shape[1])) / n_fft)
-        return sfft.irfft(spec, n_fft, axis=1)[:, pad:pad + length]
 
     rng = np.random.default_rng(4)
     y, x = rng.standard_normal(5000), rng.standard_normal(5000)
