@@ -7,19 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.fft as sfft
+from test_speed_equivalence import _record  # bursts ringing at 3.5 kHz, 75 per second, at FS
 
 FF = {"outer_race": 75.0, "inner_race": 124.0, "ball": 96.5, "cage": 9.4}
 FS = 15360.0
-
-
-def _record(n, seed=0):
-    rng = np.random.default_rng(seed)
-    t = np.arange(n) / FS
-    x = rng.standard_normal(n)
-    for t0 in np.arange(0.003, t[-1], 1 / 75.0):  # bursts ringing at 3.5 kHz, 75 per second
-        tau = np.maximum(t - t0, 0.0)
-        x += 8.0 * np.where(t >= t0, np.exp(-900 * tau) * np.sin(2 * np.pi * 3500 * tau), 0.0)
-    return x
 
 
 def _n_cols(n):
