@@ -365,11 +365,15 @@ def _phase_bins(n, p, n_bins):
 
 
 def _fold(energy, phase, n_bins):
-    """Energy folded by phase bin (:func:`_phase_bins`), smoothed circularly over
-    :data:`FOLD_SMOOTH_BINS`."""
-    folded = np.bincount(phase, weights=energy, minlength=n_bins)
-    return np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
-                       mode="valid")
+    """Energy folded by phase bin (:func:`_phase_bins`), smoothed circularly (:func:`_smooth_fold`)."""
+    return _smooth_fold(np.bincount(phase, weights=energy, minlength=n_bins))
+
+
+def _smooth_fold(folded):
+    """A folded profile (one period, so circular) averaged over :data:`FOLD_SMOOTH_BINS` bins."""
+    half = FOLD_SMOOTH_BINS // 2
+    kernel = np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS
+    return np.convolve(np.r_[folded[-half:], folded, folded[:half]], kernel, mode="valid")
 
 
 def fold_phase_track(energy, phase, period_samples, n_bins, phase0):
@@ -438,9 +442,7 @@ def _block_folds(energy, phase, n_bins, hop, n_chunks):
         sl = slice(a * hop, (a + k) * hop)
         idx = np.repeat(np.arange(k, dtype=np.intp) * n_bins, hop) + phase[sl]
         runs[a:a + k] = np.bincount(idx, weights=energy[sl], minlength=k * n_bins).reshape(k, n_bins)
-    blocks = runs[:-1] + runs[1:]
-    padded = np.concatenate([blocks[:, -2:], blocks, blocks[:, :2]], axis=1)
-    return sum(padded[:, k:k + n_bins] for k in range(FOLD_SMOOTH_BINS)) / FOLD_SMOOTH_BINS
+    return np.array([_smooth_fold(block) for block in runs[:-1] + runs[1:]])
 
 
 def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
@@ -511,9 +513,7 @@ def other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25)
     phase = np.mod(np.arange(y.size) - origin, period)
     bins = np.minimum((phase / period * n_bins).astype(int), n_bins - 1)
     counts = np.bincount(bins, minlength=n_bins)
-    folded = np.bincount(bins, weights=y * y, minlength=n_bins) / np.maximum(counts, 1)
-    folded = np.convolve(np.r_[folded[-2:], folded, folded[:2]], np.ones(FOLD_SMOOTH_BINS) / FOLD_SMOOTH_BINS,
-                         mode="valid")
+    folded = _smooth_fold(np.bincount(bins, weights=y * y, minlength=n_bins) / np.maximum(counts, 1))
     centre = np.arange(n_bins) * period / n_bins
     guard = (centre > t_a - ENTRY_GUARD_SAMPLES) & (centre < t_b + after_b)
     if not guard.any():
