@@ -56,8 +56,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.fft as sfft
 
+from diagnostics import _fft
 from diagnostics.faults import harmonic_scores_rows
 from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner
 from spall_core.errors import ParameterError
@@ -180,7 +180,7 @@ def _periodogram(xc):
     """One-sided Hann periodogram scaled so its sum is ≈ ``mean(xc²)``."""
     n = xc.size
     win, win_energy = _hann(n) if n <= HANN_CACHE_MAX else _hann.__wrapped__(n)
-    p = np.abs(sfft.rfft(xc * win)) ** 2
+    p = np.abs(_fft.rfft(xc * win)) ** 2
     return p * (2.0 / (n * win_energy))
 
 
@@ -369,7 +369,7 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             win, win_sum = _hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
             los.append(lo[rows])
             his.append(hi[rows])
-            sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win_sum))
+            sess.append(np.abs(_fft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win_sum))
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)

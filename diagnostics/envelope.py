@@ -10,6 +10,7 @@ import numpy as np
 import scipy.fft as sfft
 from scipy import signal as sps
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.filters import bandpass
 from spall_core.errors import ParameterError
@@ -99,5 +100,5 @@ def squared_envelope_spectrum(x, fs, *, band_hz=None, n_fft: int | None = None, 
         x = bandpass(x, fs, band_hz=band_hz, order=order)
     e2 = squared_envelope(x)
     e2 -= e2.mean()
-    ses = np.abs(sfft.rfft(e2, n=int(n_fft))) * (2.0 / n)
+    ses = np.abs(_fft.rfft(e2, n=int(n_fft))) * (2.0 / n)
     return sfft.rfftfreq(int(n_fft), d=1.0 / fs), ses

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.fft as sfft
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics._memory import release_memory
 from diagnostics.envelope import squared_envelope
@@ -273,11 +274,11 @@ def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
     n = x.size
     d = next((d for d in range(max(1, n_fft // max(n, 1)), 0, -1) if n_fft % d == 0), 1)
     if d < 2:  # no shorter transform: the padded one itself
-        return np.abs(sfft.rfft(x, n=n_fft)[:n_bins])
+        return np.abs(_fft.rfft(x, n=n_fft)[:n_bins])
     m_len = n_fft // d
     q_len = -(-n_bins // d)
     out = np.empty(q_len * d)
-    out[0::d] = np.abs(sfft.rfft(x, n=m_len)[:q_len])
+    out[0::d] = np.abs(_fft.rfft(x, n=m_len)[:q_len])
     buf = np.empty(m_len, dtype=complex)
     for r in range(1, d // 2 + 1):
         for a in range(0, n, _TWIDDLE_CHUNK):
@@ -288,7 +289,7 @@ def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
             np.sin(angle, out=seg.imag)
             seg *= x[a:a + angle.size]
         buf[n:] = 0.0
-        spec = sfft.fft(buf, overwrite_x=True)
+        spec = _fft.fft(buf, overwrite_x=True)
         out[r::d] = np.abs(spec[:q_len])
         if d - r != r:
             out[d - r::d] = np.abs(spec[m_len - 1:m_len - 1 - q_len:-1]) if q_len < m_len else np.abs(
@@ -315,7 +316,7 @@ def _chirp_plan(n: int, n_fft: int, n_bins: int):
     b[:n_bins] = np.conj(chirp[:n_bins])
     if n > 1:
         b[size - n + 1:] = np.conj(chirp[1:n][::-1])
-    return _ro(chirp), _ro(sfft.fft(b)), size
+    return _ro(chirp), _ro(_fft.fft(b)), size
 
 
 def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
@@ -333,9 +334,9 @@ def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
     """
     x = np.asarray(x, dtype=float)
     chirp, filt, size = _chirp_plan(x.size, int(n_fft), int(n_bins))
-    spec = sfft.fft(x * chirp[:x.size], n=size)
+    spec = _fft.fft(x * chirp[:x.size], n=size)
     spec *= filt
-    return np.abs(sfft.ifft(spec, overwrite_x=True)[:n_bins])
+    return np.abs(_fft.ifft(spec, overwrite_x=True)[:n_bins])
 
 
 def comb_reach_hz(f0s_and_harmonics, slip_tolerance: float, native_df_hz: float) -> float:
@@ -716,7 +717,7 @@ def identify_fault(
         ses = padded_spectrum_bins(e2, n_fft, n_need)
         del e2
     else:
-        spec = sfft.rfft(e2, n=n_fft)
+        spec = _fft.rfft(e2, n=n_fft)
         del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
         # |spec| written over the spectrum's own real parts (element i is read before it is written),
         # so the magnitude needs no second array of the padded length

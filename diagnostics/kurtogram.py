@@ -30,6 +30,7 @@ import scipy.fft as sfft
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics._memory import release_memory
 from diagnostics.faults import (
@@ -113,7 +114,7 @@ def spectral_kurtosis(x, fs, *, nperseg: int, noverlap: int | None = None, windo
             f"nperseg={nperseg} with noverlap={noverlap} gives {frames.shape[0]} frame(s) of the "
             f"{x.size}-sample record; at least 2 are needed (use a shorter nperseg)"
         )
-    spec = sfft.rfft(frames * sps.get_window(window, int(nperseg)), axis=-1)
+    spec = _fft.rfft(frames * sps.get_window(window, int(nperseg)), axis=-1)
     p2 = spec.real**2 + spec.imag**2
     m2 = p2.mean(axis=0)
     m4 = (p2**2).mean(axis=0)
@@ -264,7 +265,7 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
     """Yield (level, lo_hz, hi_hz, complex envelopes (bands, oversample·m)) per row, a row of a long
     record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`)."""
     n = x.size
-    spec = sfft.rfft(x - x.mean())
+    spec = _fft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
         m = _envelope_length(_band_starts(n, n_bands)[2])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
@@ -277,7 +278,7 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
             bands = np.zeros((idx.shape[0], oversample * m), dtype=complex)
             np.take(spec, idx, out=bands[:, :idx.shape[1]], mode="clip")
             bands[:, :idx.shape[1]][~mask] = 0.0
-            env = sfft.ifft(bands, axis=-1, overwrite_x=True)
+            env = _fft.ifft(bands, axis=-1, overwrite_x=True)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
         release_memory(n)
@@ -313,14 +314,23 @@ def _whole_rows(rows_out):
 
 
 def _kurt(env):
-    c = env - env.mean(axis=-1, keepdims=True)
+    # the numbers of ``c = env - env.mean(-1)``, ``p = (c.real/s)**2 + (c.imag/s)**2``,
+    # ``p.mean(-1)`` and ``(p**2).mean(-1)``, the products formed in place (sum / count is what
+    # ndarray.mean computes; ~26 calls per record, where the temporaries cost as much as the sums)
+    m = env.shape[-1]
+    c = env - np.add.reduce(env, axis=-1, keepdims=True) / m
     # kurtosis is scale-free: normalise each band so the 4th powers neither overflow nor underflow
     # (real divisions of parts no larger than the divisor: no overflow even for subnormal bands)
     s = np.abs(c).max(axis=-1, keepdims=True)
-    s = np.where(s > 0, s, 1.0)
-    p = (c.real / s) ** 2 + (c.imag / s) ** 2
-    m2 = p.mean(axis=-1)
-    m4 = (p**2).mean(axis=-1)
+    s[~(s > 0)] = 1.0
+    p = c.real / s
+    p *= p
+    im = c.imag / s
+    im *= im
+    p += im
+    m2 = np.add.reduce(p, axis=-1) / m
+    p *= p
+    m4 = np.add.reduce(p, axis=-1) / m
     return np.where(m2 > 0, m4 / np.where(m2 > 0, m2, 1.0) ** 2 - 2.0, 0.0)
 
 
@@ -445,7 +455,7 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         e2 *= win
-        ses = np.abs(sfft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
+        ses = np.abs(_fft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
         yield level, lo, hi, kurt, ses, m2
 
 

@@ -13,8 +13,8 @@ The phase is untouched, so the operation is zero-phase: impulses keep their time
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft as sfft
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal
 from spall_core.errors import ParameterError
 
@@ -60,10 +60,10 @@ def cepstrum_prewhiten(x, *, rel_floor: float = 1e-12) -> np.ndarray:
     peak = float(np.max(np.abs(x)))
     # the result does not depend on the gain: normalise so subnormal or huge samples cannot
     # overflow the complex division below
-    spec = sfft.rfft(x / peak if peak > 0 else x)
+    spec = _fft.rfft(x / peak if peak > 0 else x)
     spec[0] = 0.0
     mag = np.abs(spec)
     keep = mag > rel_floor * mag.max() if mag.max() > 0 else np.zeros(mag.shape, dtype=bool)
     out = np.zeros_like(spec)
     np.divide(spec, mag, out=out, where=keep)
-    return sfft.irfft(out * np.sqrt(n), n=n)
+    return _fft.irfft(out * np.sqrt(n), n=n)

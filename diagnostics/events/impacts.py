@@ -32,10 +32,10 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from scipy import fft as sfft
 from scipy import signal as sps
 from scipy.special import ndtri
 
+from diagnostics import _fft
 from diagnostics._products import rows_matmul
 from diagnostics.events.echo import EchoEvents, EchoSettings, locate_echo
 from diagnostics.filters import butter_sos
@@ -282,12 +282,12 @@ def _analytic_power(y):
     ``abs(hilbert(y))**2`` to within 1e-15 of its peak.
     """
     n = y.size
-    spec = sfft.rfft(y)
+    spec = _fft.rfft(y)
     spec *= -1j
     spec[0] = 0.0
     if n % 2 == 0:
         spec[-1] = 0.0
-    h = sfft.irfft(spec, n, overwrite_x=True)
+    h = _fft.irfft(spec, n, overwrite_x=True)
     return y * y + h * h
 
 

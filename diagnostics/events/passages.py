@@ -18,6 +18,7 @@ from numpy.lib.stride_tricks import as_strided
 from scipy import fft as sfft
 from scipy import signal
 
+from diagnostics import _fft
 from diagnostics.events.settings import EventSettings
 from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
@@ -189,9 +190,9 @@ def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
         shift = (_shift_cached(frac.tobytes(), n_fft, tables) if whole
                  else _shift_phasors(frac[a:a + step], n_bins, n_fft, tables))
         for k, p in enumerate(padded):
-            spec = sfft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1, overwrite_x=True)
+            spec = _fft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1, overwrite_x=True)
             spec *= shift
-            rows = sfft.irfft(spec, n_fft, axis=1, overwrite_x=True)
+            rows = _fft.irfft(spec, n_fft, axis=1, overwrite_x=True)
             if whole:  # one block: the inverse transforms are the output
                 out[k] = rows
             else:
@@ -477,10 +478,10 @@ def analytic_envelope(x):
     x = np.asarray(x, float)
     n = x.shape[-1]
     spec = np.zeros(x.shape, dtype=complex)
-    spec[..., :n // 2 + 1] = sfft.rfft(x, axis=-1)
+    spec[..., :n // 2 + 1] = _fft.rfft(x, axis=-1)
     # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
     spec[..., 1:(n + 1) // 2] *= 2.0
-    return np.abs(sfft.ifft(spec, axis=-1))
+    return np.abs(_fft.ifft(spec, axis=-1))
 
 
 def _change_point(y):

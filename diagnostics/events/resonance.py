@@ -18,6 +18,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import fft as sfft
 from scipy import signal
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal
 from diagnostics.events.settings import EventSettings
 from diagnostics.filters import butter_sos, sosfiltfilt
@@ -66,7 +67,7 @@ def welch_psd(x, nperseg: int):
         return signal.welch(x, fs=1.0, nperseg=nperseg)
     hop = nperseg - nperseg // 2
     segs = sliding_window_view(x, nperseg)[::hop][: (n - nperseg // 2) // hop]
-    spec = sfft.rfft((segs - np.mean(segs, axis=-1, keepdims=True)) * _psd_window(nperseg), n=nperseg,
+    spec = _fft.rfft((segs - np.mean(segs, axis=-1, keepdims=True)) * _psd_window(nperseg), n=nperseg,
                      axis=-1)
     pxx = np.ascontiguousarray((spec.real**2 + spec.imag**2).T)  # (frequency, segment), as scipy's
     pxx[1:-1 if nperseg % 2 == 0 else None] *= 2

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy import fft as sfft
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.events.settings import EventSettings
 
@@ -70,9 +71,9 @@ def timing_signal(x, fs, *, settings: EventSettings | None = None):
     n_fft = sfft.next_fast_len(x.size + 2 * pad, real=True)
     y = np.zeros(n_fft)
     y[pad:pad + x.size] = x - x.mean()
-    spec = sfft.rfft(y)
+    spec = _fft.rfft(y)
     spec *= _response_cached(n_fft, tuple(settings.highpass_fractions), tuple(settings.lowpass_fractions))
-    return sfft.irfft(spec, n_fft)[pad:pad + x.size]
+    return _fft.irfft(spec, n_fft)[pad:pad + x.size]
 
 
 @functools.lru_cache(maxsize=16)
