@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from diagnostics import _fft
+from diagnostics import _fft, _numeric
 from diagnostics.faults import harmonic_scores_rows
 from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner
 from spall_core.errors import ParameterError
@@ -222,7 +222,7 @@ def _vc_power(p, df, f_vc_hz, f_max, slip_tolerance):
     for _k, a, b in windows:
         between[a : b + 1] = False
     ref = p[:k_max][between] if between.sum() >= 8 else p[1:k_max]
-    floor = float(np.median(ref)) / math.log(2.0)
+    floor = float(_numeric.median(ref)) / math.log(2.0)
     c = np.concatenate([[0.0], np.cumsum(p)])
     total, var = 0.0, 0.0
     for k, a, b in windows:

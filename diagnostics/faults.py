@@ -609,6 +609,39 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+#: Records up to this length keep their SES window cached (:func:`_ses_window`).
+SES_WINDOW_CACHE_MAX = 1 << 18
+
+
+def _ses_window(n):
+    """``np.hanning(n + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
+    (cached up to :data:`SES_WINDOW_CACHE_MAX` points: the same length recurs on every record)."""
+    return _ses_window_cached(n) if n <= SES_WINDOW_CACHE_MAX else _ses_window_cached.__wrapped__(n)
+
+
+@functools.lru_cache(maxsize=4)
+def _ses_window_cached(n):
+    win = np.hanning(n + 2)[1:-1]
+    win.setflags(write=False)
+    return win, win.sum()
+
+
+@functools.lru_cache(maxsize=64)
+def _shaft_lines_near_faults(ff_items: tuple, fr: float, n_h: int, n_shaft: int, tol: float,
+                             native_df: float) -> tuple:
+    """The shaft harmonics ``k·fr`` (k ≤ n_shaft) within a line's tolerance of a fault line: every
+    fault line up to the top shaft harmonic (the cage only to n_h: its dense high harmonics would
+    cover the whole axis). Cached: one machine's records repeat the same combs."""
+    top_hz = n_shaft * fr
+    comb_hz = [
+        h * f
+        for k, f in ff_items
+        for h in range(1, (n_h if k == "cage" else math.ceil(top_hz / f)) + 1)
+    ]
+    shaft_lines = [(k + 1) * fr for k in range(n_shaft)]
+    return tuple(s for s in shaft_lines if any(abs(s - c) <= tol * c + native_df for c in comb_hz))
+
+
 def _refine_peak(spec, k):
     """Gaussian (log-parabolic) interpolation of a peak at index k; returns fractional index."""
     if k <= 0 or k >= spec.size - 1:
@@ -698,7 +731,7 @@ def identify_fault(
     e2 = squared_envelope(x)
     release_memory(n)
     e2 -= e2.mean()
-    win = np.hanning(n + 2)[1:-1]
+    win, win_sum = _ses_window(n)
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
     df = fs / n_fft
     native_df = fs / n
@@ -722,7 +755,7 @@ def identify_fault(
         # |spec| written over the spectrum's own real parts (element i is read before it is written),
         # so the magnitude needs no second array of the padded length
         ses = np.abs(spec, out=spec.real)
-    ses *= 2.0 / win.sum()
+    ses *= 2.0 / win_sum
     release_memory(n)
 
     def evidence(f0, exclude=()):
@@ -741,16 +774,8 @@ def identify_fault(
     if shaft_speed_hz is not None:
         fr = shaft_speed_hz
         n_shaft = max(n_h, math.ceil(n_h * max(ff.values()) / fr))
-        top_hz = n_shaft * fr
-        # every fault line up to the top shaft harmonic (the cage only to n_h: its dense high
-        # harmonics would cover the whole axis)
-        comb_hz = [
-            h * f
-            for k, f in ff.items()
-            for h in range(1, (n_h if k == "cage" else math.ceil(top_hz / f)) + 1)
-        ]
         shaft_lines = [(k + 1) * fr for k in range(n_shaft)]
-        near = [s for s in shaft_lines if any(abs(s - c) <= tol * c + native_df for c in comb_hz)]
+        near = list(_shaft_lines_near_faults(tuple(ff.items()), fr, n_h, n_shaft, tol, native_df))
         shaft_res = harmonic_evidence(
             ses, df, fr, n_harmonics=n_shaft, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=near
         )

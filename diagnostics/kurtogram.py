@@ -414,8 +414,14 @@ SES_COLUMN_MARGIN = 8
 
 
 def _comb_fits(f0s, n_h, width):
-    """Which combs a band of ``width`` Hz can carry (at least ``min(2, n_h)`` harmonics)."""
-    return np.array([math.floor(width / f0) >= min(2, n_h) + 0.5 for f0 in f0s])
+    """Which combs a band of ``width`` Hz can carry (at least ``min(2, n_h)`` harmonics), read-only
+    (cached: the same few band widths and combs recur on every row and record of a machine)."""
+    return _comb_fits_cached(tuple(float(f) for f in f0s), int(n_h), float(width))
+
+
+@functools.lru_cache(maxsize=512)
+def _comb_fits_cached(f0s: tuple, n_h: int, width: float) -> np.ndarray:
+    return _ro([math.floor(width / f0) >= min(2, n_h) + 0.5 for f0 in f0s])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -634,7 +640,7 @@ def select_band(
         kinds = np.array(list(ff), dtype=object)
         f0s = np.array(list(ff.values()))
         n_cols = ses_columns(fs, n, ff, n_harmonics=n_h, slip_tolerance=tol)
-        fits_of = functools.partial(_comb_fits, f0s, n_h)
+        fits_of = functools.partial(_comb_fits, tuple(ff.values()), n_h)
         rows = _spectra_rows(spectra, x, fs, n_levels, n_cols, lambda width: fits_of(width).any())
     else:
         rows = ((lv, lo, hi, _kurt(env[:, ::2]), None, None)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from diagnostics import _numeric
 from diagnostics.events.fit import TwoEventFit, _pair_columns
 from spall_core.errors import ParameterError
 
@@ -61,8 +62,8 @@ def reject_outliers(values, *, k: float = 3.5) -> np.ndarray:
     v = np.asarray(values, dtype=float)
     if k <= 0:
         raise ParameterError(f"k={k!r} must be > 0")
-    med = np.median(v)
-    mad = 1.4826 * np.median(np.abs(v - med))
+    med = _numeric.median(v)
+    mad = 1.4826 * _numeric.median(np.abs(v - med))
     if mad == 0:
         return np.ones(v.size, bool)
     return np.abs(v - med) <= k * mad

@@ -18,7 +18,7 @@ from numpy.lib.stride_tricks import as_strided
 from scipy import fft as sfft
 from scipy import signal
 
-from diagnostics import _fft
+from diagnostics import _fft, _numeric
 from diagnostics.events.settings import EventSettings
 from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
@@ -424,7 +424,7 @@ def fold_phase_track(energy, phase, period_samples, n_bins, phase0):
     offset = (bins + 0.5) / n_bins * p - phase0
     # unwrap along the track (it moves by at most `step` bins per block), then centre on phase0
     offset = np.unwrap(offset / p * 2 * np.pi) * p / (2 * np.pi)
-    offset -= p * np.round(np.median(offset) / p)
+    offset -= p * np.round(_numeric.median(offset) / p)
     return hop * (np.arange(bins.size) + 1.0), offset, bool(gain > TRACK_MIN_GAIN * noise.sum())
 
 
@@ -521,7 +521,7 @@ def other_pulse_groups(y, origin, period, t_a, t_b, *, after_b, rel_height=0.25)
         return 0
     # above the noise floor (the median bin) by a share of the exit pulse, and beyond what averaging
     # ~N noise samples per bin leaves as fluctuation (chi-square: relative sd sqrt(2/N), 5 sd)
-    floor = float(np.median(folded))
+    floor = float(_numeric.median(folded))
     per_bin = max(float(np.median(counts)), 1.0)
     level = max(floor + rel_height * (folded[guard].max() - floor), floor * (1 + 5 * np.sqrt(2 / per_bin)))
     peaks, _ = signal.find_peaks(np.r_[folded, folded[:1]], height=level, distance=PEAK_DISTANCE_BINS)
@@ -538,8 +538,8 @@ def robust_period(index, position, period):
     for _ in range(3):
         if keep.sum() < 3:
             break
-        slope, icpt = np.polyfit(k[keep], t[keep], 1)
+        slope, icpt = _numeric.line_fit(k[keep], t[keep])
         r = t - (slope * k + icpt)
-        mad = 1.4826 * np.median(np.abs(r[keep] - np.median(r[keep]))) + 1e-9
+        mad = 1.4826 * _numeric.median(np.abs(r[keep] - _numeric.median(r[keep]))) + 1e-9
         keep = np.abs(r) <= 4 * mad + 0.5
     return float(slope)

@@ -18,7 +18,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import fft as sfft
 from scipy import signal
 
-from diagnostics import _fft
+from diagnostics import _fft, _numeric
 from diagnostics._checks import as_signal
 from diagnostics.events.settings import EventSettings
 from diagnostics.filters import butter_sos, sosfiltfilt
@@ -92,7 +92,7 @@ def resonance_peak(x, settings: EventSettings, *, period_samples: float):
         return None
     k = int(np.flatnonzero(band)[np.argmax(pxx[band])])
     peak = pxx[k]
-    if peak < PEAK_TO_MEDIAN_MIN * np.median(pxx[band]):
+    if peak < PEAK_TO_MEDIAN_MIN * _numeric.median(pxx[band]):
         return None
     lo, hi = k, k
     while lo > 0 and pxx[lo] > peak / 2:
@@ -110,7 +110,7 @@ def resonance_peak(x, settings: EventSettings, *, period_samples: float):
         if den < 0:
             centre = f[k] + 0.5 * (y0 - y2) / den * (f[1] - f[0])
     q = float(centre / width)
-    ratio = float(peak / np.median(pxx[band]))
+    ratio = float(peak / _numeric.median(pxx[band]))
     return (float(centre), q, ratio) if q >= settings.resonance_q_min else None
 
 
