@@ -36,7 +36,7 @@ def analytic_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
     x = as_signal(x)
     if remove_mean:
         x = x - x.mean()
-    return np.abs(sps.hilbert(x))
+    return np.abs(_analytic(x))
 
 
 def squared_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
@@ -44,8 +44,23 @@ def squared_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
     x = as_signal(x)
     if remove_mean:
         x = x - x.mean()
-    z = sps.hilbert(x)
+    z = _analytic(x)
     return z.real**2 + z.imag**2
+
+
+def _analytic(x):
+    """``scipy.signal.hilbert(x)`` bit for bit for a real float64 record: hilbert's forward transform of
+    a real input is its real transform mirrored, and it zeroes the mirrored half, so the half is taken
+    from ``rfft`` (half the forward transform, without the array-API layer). Other input goes to
+    ``scipy.signal.hilbert``."""
+    if x.ndim != 1 or x.dtype != np.float64 or x.size < 1:
+        return sps.hilbert(x)
+    n = x.size
+    spec = np.zeros(n, dtype=complex)
+    spec[:n // 2 + 1] = _fft.rfft(x)
+    # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
+    spec[1:(n + 1) // 2] *= 2.0
+    return _fft.ifft(spec, overwrite_x=True)
 
 
 def squared_envelope_spectrum(x, fs, *, band_hz=None, n_fft: int | None = None, order: int = 4):

@@ -459,18 +459,26 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
     n_t, n_h = f0s.size, int(n_harmonics)
     sizes = [s.shape[-1] for s in ses_rows]
     counts = [s.shape[0] for s in ses_rows]
+    # one number per matrix (band selection's rows) or one per band
+    scalar = all(isinstance(m, float | int) for m in max_hz_rows)
     for s, m in zip(sizes, max_hz_rows, strict=True):
-        if not np.max(m) <= (s - 2) * df_hz:
-            raise ParameterError(f"max_hz={np.max(m)!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
+        top = m if scalar else np.max(m)
+        if not top <= (s - 2) * df_hz:
+            raise ParameterError(f"max_hz={top!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
     widx, wmask, bg_idx, line_ok, w_eff, top_hz = _comb_lines(
         tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), float(native_df_hz),
         int(max(sizes)), ())
     flat = np.concatenate([np.asarray(s, dtype=float).ravel() for s in ses_rows])
     # per band (all matrices in turn): where its bins start in ``flat``
     offsets = np.cumsum([0, *[c * s for c, s in zip(counts, sizes, strict=True)]])
-    starts = np.concatenate([o + np.arange(c) * s for o, c, s in zip(offsets, counts, sizes, strict=False)])
-    max_hz = np.concatenate([np.broadcast_to(np.asarray(m, dtype=float), (c,))
-                             for m, c in zip(max_hz_rows, counts, strict=True)])
+    first_band = np.repeat(np.cumsum([0, *counts[:-1]]), counts)  # each band's matrix's first band
+    starts = (np.repeat(offsets[:-1], counts)
+              + (np.arange(first_band.size) - first_band) * np.repeat(sizes, counts))
+    if scalar:
+        max_hz = np.repeat(np.array(max_hz_rows, dtype=float), counts)
+    else:
+        max_hz = np.concatenate([np.broadcast_to(np.asarray(m, dtype=float), (c,))
+                                 for m, c in zip(max_hz_rows, counts, strict=True)])
     usable = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None])  # (bands, L)
     # only the (band, line) pairs a band can use are read (the others are marked unavailable
     # whatever is read there: a fine row's narrow bands hold few of a long record's lines)

@@ -88,6 +88,14 @@ class DiagnosisPipeline:
 
     def __init__(self, config: DiagnosisConfig | None = None):
         self.config = DiagnosisConfig() if config is None else config
+        self._settings = None  # (config, config.to_dict()): see _settings_dict
+
+    def _settings_dict(self) -> dict:
+        """``self.config.to_dict()``, a new copy for every result: the (frozen) configuration's dict is
+        built once per configuration (``dataclasses.asdict`` walks every nested setting)."""
+        if self._settings is None or self._settings[0] is not self.config:
+            self._settings = (self.config, self.config.to_dict())
+        return _plain_copy(self._settings[1])
 
     def run(self, x, fs, *, shaft_speed_hz, bearing, file=None, warn: bool = True,
             scale_known: bool = True) -> Diagnosis:
@@ -178,7 +186,7 @@ class DiagnosisPipeline:
             file=None if file is None else str(file), fs_hz=fs, n_samples=int(sig.size),
             shaft_speed_hz=vr.shaft_speed_hz, bearing=vr.bearing.to_dict(), fault_type=fid.fault_type,
             fault_frequency_hz=fid.frequency_hz, expected_frequency_hz=fid.expected_frequency_hz,
-            band_hz=tuple(band.band_hz), settings=c.to_dict(), **detection,
+            band_hz=tuple(band.band_hz), settings=self._settings_dict(), **detection,
         )
         empty = dict(n_passages=0, t_ab_s=None, t_ab_ci_s=None, width_mm=None, width_ci_mm=None,
                      resolvable=False, min_resolvable_width_mm=None)
@@ -316,6 +324,15 @@ class DiagnosisPipeline:
         elif w.method == "impact_echo" and imp.reason is not None:
             notes.append(f"entry-onset reading: {imp.reason}; the echo carries the interval")
         return imp, w
+
+
+def _plain_copy(value):
+    """A copy of nested dicts, lists and tuples (what ``dataclasses.asdict`` makes of settings)."""
+    if isinstance(value, dict):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(_plain_copy(v) for v in value)
+    return value
 
 
 def _path_note(path: str, verdict: str) -> str:
