@@ -44,6 +44,10 @@ try:  # scipy's own padding and slicing helpers of sosfiltfilt (see sosfiltfilt 
     from scipy.signal._signaltools import _validate_pad
 except ImportError:  # pragma: no cover - a scipy without them: scipy.signal.sosfiltfilt itself
     _validate_pad = None
+try:  # the compiled kernel behind scipy.signal.sosfilt (see _sosfilt_1d)
+    from scipy.signal._sosfilt import _sosfilt
+except ImportError:  # pragma: no cover - a scipy without it: scipy.signal.sosfilt itself
+    _sosfilt = None
 
 
 @functools.lru_cache(maxsize=64)
@@ -73,13 +77,28 @@ def sosfiltfilt(sos, x, *, axis: int = -1, padlen: int | None = None) -> np.ndar
     zi_shape[axis] = 2
     zi = _sos_zi(np.ascontiguousarray(sos).tobytes(), n_sections).reshape([n_sections, *zi_shape])
     x_0 = axis_slice(ext, stop=1, axis=axis)
-    y, _ = sps.sosfilt(sos, ext, axis=axis, zi=zi * x_0)
-    y_0 = axis_slice(y, start=-1, axis=axis)
-    y, _ = sps.sosfilt(sos, axis_reverse(y, axis=axis), axis=axis, zi=zi * y_0)
-    y = axis_reverse(y, axis=axis)
+    if x.ndim == 1 and _sosfilt is not None:  # a record: scipy.signal.sosfilt's kernel on its own
+        y = _sosfilt_1d(sos, ext, zi * x_0)
+        y = _sosfilt_1d(sos, y[::-1], zi * y[-1:])[::-1]
+    else:
+        y, _ = sps.sosfilt(sos, ext, axis=axis, zi=zi * x_0)
+        y_0 = axis_slice(y, start=-1, axis=axis)
+        y, _ = sps.sosfilt(sos, axis_reverse(y, axis=axis), axis=axis, zi=zi * y_0)
+        y = axis_reverse(y, axis=axis)
     if edge > 0:
         y = axis_slice(y, start=edge, stop=-edge, axis=axis)
     return np.asarray(y)
+
+
+def _sosfilt_1d(sos, x, zi):
+    """``scipy.signal.sosfilt(sos, x, zi=zi)[0]`` for float64 ``sos`` (sections, 6), a 1-D float64 ``x``
+    and ``zi`` (sections, 2): the steps sosfilt takes for such input (a C-ordered copy of ``x`` and of
+    ``zi``, filtered in place by its compiled kernel), without its array-API and shape handling
+    (~25 µs per call; a zero-phase filter makes two, ~8 filters per 8192-point record)."""
+    y = np.array(x, dtype=np.float64, order="C").reshape(1, -1)
+    state = np.array(zi, dtype=np.float64, order="C").reshape(1, sos.shape[0], 2)
+    _sosfilt(np.ascontiguousarray(sos), y, state)
+    return y[0]
 
 
 def check_band(band_hz, fs: float, *, name: str = "band_hz") -> tuple[float, float]:
