@@ -169,12 +169,24 @@ def _background_median(ses, bg_idx):
     med = np.empty((flat.shape[0], len(bg_idx)))
     for i, r in enumerate(bg_idx):
         k = r.size
-        mid = ((k - 1) // 2, k // 2)
         step = max(1, _MEDIAN_BLOCK // max(k, 1))
         for a in range(0, flat.shape[0], step):
-            part = np.partition(flat[a:a + step, r], mid, axis=-1)
-            med[a:a + step, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+            low, high = _middle_order_statistics(flat[a:a + step, r])
+            med[a:a + step, i] = 0.5 * (low + high)
     return med.reshape(*lead, len(bg_idx))
+
+
+def _middle_order_statistics(values):
+    """Order statistics ``(k − 1)//2`` and ``k//2`` along the last axis of ``values`` (k columns):
+    the columns ``(k − 1)//2`` and ``k//2`` of ``np.partition(values, ((k − 1)//2, k//2))``, from one
+    partial sort at the lower one (np.partition at two indices costs 2.5 × one) and, for an even k,
+    the smallest of the values above it (NaN last, as the sort orders them: ``fmin`` ignores NaN
+    unless all are)."""
+    k = values.shape[-1]
+    lo = (k - 1) // 2
+    part = np.partition(values, lo, axis=-1)
+    low = part[..., lo]
+    return low, (low if k % 2 else np.fmin.reduce(part[..., lo + 1:], axis=-1))
 
 
 #: SES rows up to this many bins have their comb index matrices cached (:func:`_comb_lines`).
@@ -499,10 +511,8 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
         rows = np.flatnonzero(usable[:, i])
         if rows.size == 0:
             continue
-        k = r.size
-        mid = ((k - 1) // 2, k // 2)
-        part = np.partition(flat[starts[rows, None] + r[None, :]], mid, axis=-1)
-        med[rows, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+        low, high = _middle_order_statistics(flat[starts[rows, None] + r[None, :]])
+        med[rows, i] = 0.5 * (low + high)
     ok = usable & (med > 0)
     rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
     lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan).reshape(-1, n_t, n_h)

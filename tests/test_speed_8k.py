@@ -158,3 +158,40 @@ def test_results_carry_their_own_settings_dict():
     pipe.config = DiagnosisConfig(n_harmonics=4)
     c = pipe.run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0, bearing="6307", warn=False)
     assert c.settings["n_harmonics"] == 4 and c.settings == pipe.config.to_dict()
+
+
+def test_middle_order_statistics_are_the_two_index_partition():
+    from diagnostics.faults import _middle_order_statistics
+
+    rng = np.random.default_rng(7)
+    for t in range(3000):
+        k = int(rng.integers(1, 90))
+        v = rng.standard_normal((int(rng.integers(1, 6)), k))
+        if t % 3 == 0:
+            v = np.round(v * 2)  # ties
+        if t % 7 == 0:
+            v[rng.random(v.shape) < 0.2] = np.nan
+        if t % 11 == 0:
+            v[rng.random(v.shape) < 0.6] = np.nan  # more NaN than values in some rows
+        if t % 13 == 0:
+            v[rng.random(v.shape) < 0.3] = np.inf
+        mid = ((k - 1) // 2, k // 2)
+        part = np.partition(v, mid, axis=-1)
+        low, high = _middle_order_statistics(v)
+        assert np.array_equal(0.5 * (part[:, mid[0]] + part[:, mid[1]]), 0.5 * (low + high), equal_nan=True)
+
+
+def test_zero_phase_filter_is_scipy_sosfiltfilt_bit_for_bit():
+    from diagnostics.filters import butter_sos, sosfiltfilt
+
+    rng = np.random.default_rng(8)
+    designs = [butter_sos(4, (0.05, 0.8), "bandpass"), butter_sos(2, 0.03, "highpass"),
+               butter_sos(4, (1000.0, 3000.0), "bandpass", 15360.0)]
+    for t in range(120):
+        n = int(rng.integers(30, 9000))
+        x = rng.standard_normal(n) * 10.0 ** float(rng.integers(-100, 100))
+        sos = designs[t % 3]
+        padlen = None if t % 2 else min(3 * (2 * sos.shape[0] + 1), n - 1)
+        assert np.array_equal(sosfiltfilt(sos, x, padlen=padlen), sps.sosfiltfilt(sos, x, padlen=padlen))
+        two = rng.standard_normal((2, n))  # not a record: scipy's own sosfilt
+        assert np.array_equal(sosfiltfilt(sos, two, padlen=padlen), sps.sosfiltfilt(sos, two, padlen=padlen))
