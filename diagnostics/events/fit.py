@@ -301,13 +301,17 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
         ym_all, rel_all = y[idx], n[idx] - grid[sel][:, None]
         base_all = np.stack([np.ones_like(rel_all), rel_all], axis=-1)
         full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
-        c0_all = _lstsq_stack(base_all, ym_all)
         c1_all = _lstsq_stack(full_all, ym_all)
-        rss0 = _rss_stack(ym_all, base_all, c0_all)
-        rss1 = _rss_stack(ym_all, full_all, c1_all)
         ok = np.sign(c1_all[:, 2]) == sign
+        if not ok.any():
+            continue
+        # the background-only fit only where the step has the sign looked for (each matrix of a
+        # stack is solved on its own: the same solutions as solving them all)
+        base_ok, ym_ok = base_all[ok], ym_all[ok]
+        rss0 = _rss_stack(ym_ok, base_ok, _lstsq_stack(base_ok, ym_ok))
+        rss1 = _rss_stack(ym_ok, full_all[ok], c1_all[ok])
         at = np.asarray(sel)[ok]
-        shares[at] = 1.0 - rss1[ok] / np.maximum(rss0[ok], 1e-300)
+        shares[at] = 1.0 - rss1 / np.maximum(rss0, 1e-300)
         heights[at] = np.abs(c1_all[ok, 2])
     return _first_onset(grid, shares, heights, keep=keep, min_height=min_height)
 
