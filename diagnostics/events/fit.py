@@ -126,17 +126,19 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
                        template=template, noise_rms=passages.noise_rms, notes=tuple(notes))
 
 
-def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: EventSettings) -> TwoEventFit:
+def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: EventSettings, *,
+               spectrum: np.ndarray | None = None) -> TwoEventFit:
     """Second pass in ``refine_highpass_fractions`` when T_AB is at least ``refine_min_samples``.
 
     The first pass has placed A and B, so the longer pulse of the narrower band no longer risks a
     wrong lobe, and less of the ringing A excites leaks under B. ``fit`` comes back unchanged when
-    the pass is off, too short, or moves the events too far.
+    the pass is off, too short, or moves the events too far. ``spectrum``: the record's
+    :func:`~diagnostics.events.timing.padded_spectrum`, when the first pass has it.
     """
     if settings.refine_highpass_fractions is None or (fit.t_b - fit.t_a) < settings.refine_min_samples:
         return fit
     refine = _refine_settings(tuple(settings.refine_highpass_fractions), tuple(settings.lowpass_fractions))
-    y2 = timing_signal(source, fs, settings=refine)
+    y2 = timing_signal(source, fs, settings=refine, spectrum=spectrum)
     windows2 = _windows(y2, passages.anchors - passages.pre, passages.length)
     pulse2 = step_pulse(refine)
     t_a2, t_b2, coef2, window2 = _fit_pair(windows2.mean(axis=0), pulse2, fit.t_a, fit.t_b,

@@ -22,13 +22,15 @@ from diagnostics.events.fit import TwoEventFit, fit_residual, fit_two_events, re
 from diagnostics.events.influence import Influence, passage_influence
 from diagnostics.events.passages import Passages, fold_align_average, other_pulse_groups, robust_period
 from diagnostics.events.settings import EventSettings
-from diagnostics.events.timing import timing_signal
+from diagnostics.events.timing import padded_spectrum, timing_signal
 
 __all__ = ["Reading", "analyse", "finish", "fit_reading"]
 
 #: A fitted passage spacing further than this from the fault period is not trusted (2 %: the
 #: identification's frequency tolerance; beyond it the alignment slipped a cycle somewhere).
 PERIOD_AGREEMENT = 0.02
+#: Records up to this many samples have their timing transform taken once for both timing bands.
+SHARED_SPECTRUM_MAX_SAMPLES = 1 << 18
 #: B's own ringing is no second defect: a guard of 1.6 ms after it (at least 25 samples, the value
 #: at 15,360 Hz) where other pulse groups are not counted.
 SECONDARY_GUARD_S, SECONDARY_GUARD_MIN_SAMPLES = 1.6e-3, 25.0
@@ -77,9 +79,14 @@ def fit_reading(source, fs, period, settings: EventSettings, resonance: dict | N
     SignalError
         Too few passages, or no exit or entry pulse can be fitted.
     """
-    y = timing_signal(source, fs, settings=settings)
+    # both timing bands filter the same transform: taken once, on a record short enough for it to
+    # stay in memory through the alignment (a long record's would add to its memory peak)
+    spectrum = padded_spectrum(source) if source.size <= SHARED_SPECTRUM_MAX_SAMPLES else None
+    y = timing_signal(source, fs, settings=settings, spectrum=spectrum)
     passages = fold_align_average(source, y, period, settings)
-    fit = refine_fit(source, fs, passages, fit_two_events(y, passages, period, settings), settings)
+    fit = refine_fit(source, fs, passages, fit_two_events(y, passages, period, settings), settings,
+                     spectrum=spectrum)
+    del spectrum
     influence = passage_influence(fit)
     inlier = inlier_fit(fit, influence, settings)
     # the reading keeps its passages' anchors and averages, not their windows (the fit holds the

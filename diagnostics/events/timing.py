@@ -24,9 +24,11 @@ from scipy import fft as sfft
 from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics.events.settings import EventSettings
+from spall_core.errors import ParameterError
 
 __all__ = [
-    "StepPulse", "lowpass_step", "step_pulse", "timing_filter_response", "timing_signal", "warm_tables",
+    "StepPulse", "lowpass_step", "padded_spectrum", "step_pulse", "timing_filter_response", "timing_signal",
+    "warm_tables",
 ]
 
 #: Zero padding on each side of the record before the FFT filter (samples): longer than the timing
@@ -54,7 +56,7 @@ def timing_filter_response(nu, settings: EventSettings):
     return _raised_cosine(nu, h0, h1) * (1.0 - _raised_cosine(nu, l0, l1))
 
 
-def timing_signal(x, fs, *, settings: EventSettings | None = None):
+def timing_signal(x, fs, *, settings: EventSettings | None = None, spectrum: np.ndarray | None = None):
     """Zero-phase timing filter of a record (FFT domain, zero-padded against wrap-around).
 
     Parameters
@@ -63,17 +65,36 @@ def timing_signal(x, fs, *, settings: EventSettings | None = None):
     fs : float
         Sampling rate, Hz (the filter is defined in fractions of it).
     settings : EventSettings, optional
+    spectrum : ndarray, optional
+        ``padded_spectrum(x)``, when the record is filtered in more than one timing band (the
+        step template's two passes): its transform is then taken once.
     """
     settings = EventSettings() if settings is None else settings
     x = as_signal(x)
     check_fs(fs)
     pad = PAD_SAMPLES
-    n_fft = sfft.next_fast_len(x.size + 2 * pad, real=True)
-    y = np.zeros(n_fft)
-    y[pad:pad + x.size] = x - x.mean()
-    spec = _fft.rfft(y)
-    spec *= _response_cached(n_fft, tuple(settings.highpass_fractions), tuple(settings.lowpass_fractions))
+    n_fft = _padded_length(x.size)
+    if spectrum is None:
+        spectrum = padded_spectrum(x)
+    elif spectrum.shape != (n_fft // 2 + 1,):
+        raise ParameterError(f"spectrum of shape {spectrum.shape} is not the padded_spectrum of a "
+                             f"{x.size}-sample record ({n_fft // 2 + 1} bins)")
+    spec = spectrum * _response_cached(n_fft, tuple(settings.highpass_fractions),
+                                       tuple(settings.lowpass_fractions))
     return _fft.irfft(spec, n_fft)[pad:pad + x.size]
+
+
+def _padded_length(n):
+    return sfft.next_fast_len(n + 2 * PAD_SAMPLES, real=True)
+
+
+def padded_spectrum(x) -> np.ndarray:
+    """The transform :func:`timing_signal` filters: ``rfft`` of the mean-removed record with
+    :data:`PAD_SAMPLES` zeros on each side, to a fast length."""
+    x = as_signal(x)
+    y = np.zeros(_padded_length(x.size))
+    y[PAD_SAMPLES:PAD_SAMPLES + x.size] = x - x.mean()
+    return _fft.rfft(y)
 
 
 @functools.lru_cache(maxsize=16)
