@@ -195,3 +195,22 @@ def test_zero_phase_filter_is_scipy_sosfiltfilt_bit_for_bit():
         assert np.array_equal(sosfiltfilt(sos, x, padlen=padlen), sps.sosfiltfilt(sos, x, padlen=padlen))
         two = rng.standard_normal((2, n))  # not a record: scipy's own sosfilt
         assert np.array_equal(sosfiltfilt(sos, two, padlen=padlen), sps.sosfiltfilt(sos, two, padlen=padlen))
+
+
+def test_timing_signal_from_a_shared_transform_is_the_same():
+    from diagnostics.events.settings import EventSettings
+    from diagnostics.events.timing import padded_spectrum, timing_signal
+    from spall_core.errors import ParameterError
+
+    rng = np.random.default_rng(9)
+    first = EventSettings()
+    refine = EventSettings(highpass_fractions=first.refine_highpass_fractions, refine_highpass_fractions=None)
+    for n in (20, 201, 8192, *rng.integers(21, 9000, size=10).tolist()):
+        x = rng.standard_normal(int(n))
+        spectrum = padded_spectrum(x)
+        for s in (first, refine):
+            assert np.array_equal(timing_signal(x, 15360.0, settings=s, spectrum=spectrum),
+                                  timing_signal(x, 15360.0, settings=s))
+        assert np.array_equal(spectrum, padded_spectrum(x))  # the shared transform is not modified
+    with pytest.raises(ParameterError, match="padded_spectrum"):
+        timing_signal(np.ones(100), 15360.0, spectrum=np.ones(3, dtype=complex))
