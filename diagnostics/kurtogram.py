@@ -684,15 +684,21 @@ def select_band(
         scored = harmonic_scores_rows([p[1] for p in pending], native_df, f0s, n_harmonics=n_h,
                                       slip_tolerance=tol, native_df_hz=native_df,
                                       max_hz_rows=[p[2] for p in pending])
-        for (r, _, _, fits), (score, available) in zip(pending, scored, strict=True):
-            # the types too wide for the band take no part (-inf: argmax picks among the others, in
-            # their order, as when only they were scored)
-            sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
-            sc[:, ~fits] = -np.inf
-            k = np.argmax(sc, axis=-1)
-            best = sc[np.arange(sc.shape[0]), k]
-            row_scores[r] = best
-            row_types[r] = np.where(best > 0, kinds[k], "")
+        # every pending band at once (the operations are per band): the types too wide for the band
+        # take no part (-inf: argmax picks among the others, in their order, as when only they were
+        # scored)
+        score = np.concatenate([sc for sc, _ in scored])
+        available = np.concatenate([av for _, av in scored])
+        fits = np.concatenate([np.broadcast_to(p[3], (p[1].shape[0], p[3].size)) for p in pending])
+        sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
+        sc[~fits] = -np.inf
+        k = np.argmax(sc, axis=-1)
+        best = sc[np.arange(sc.shape[0]), k]
+        types = np.where(best > 0, kinds[k], "")
+        a = 0
+        for r, ses, _, _ in pending:
+            row_scores[r], row_types[r] = best[a:a + ses.shape[0]], types[a:a + ses.shape[0]]
+            a += ses.shape[0]
     kg = _assemble(fs, n, n_levels, _whole_rows(rows_out))
     width = kg.band_hi_hz - kg.band_lo_hz
 
