@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.fft as sfft
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics._memory import release_memory
 from diagnostics.envelope import squared_envelope
@@ -168,12 +169,24 @@ def _background_median(ses, bg_idx):
     med = np.empty((flat.shape[0], len(bg_idx)))
     for i, r in enumerate(bg_idx):
         k = r.size
-        mid = ((k - 1) // 2, k // 2)
         step = max(1, _MEDIAN_BLOCK // max(k, 1))
         for a in range(0, flat.shape[0], step):
-            part = np.partition(flat[a:a + step, r], mid, axis=-1)
-            med[a:a + step, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+            low, high = _middle_order_statistics(flat[a:a + step, r])
+            med[a:a + step, i] = 0.5 * (low + high)
     return med.reshape(*lead, len(bg_idx))
+
+
+def _middle_order_statistics(values):
+    """Order statistics ``(k − 1)//2`` and ``k//2`` along the last axis of ``values`` (k columns):
+    the columns ``(k − 1)//2`` and ``k//2`` of ``np.partition(values, ((k − 1)//2, k//2))``, from one
+    partial sort at the lower one (np.partition at two indices costs 2.5 × one) and, for an even k,
+    the smallest of the values above it (NaN last, as the sort orders them: ``fmin`` ignores NaN
+    unless all are)."""
+    k = values.shape[-1]
+    lo = (k - 1) // 2
+    part = np.partition(values, lo, axis=-1)
+    low = part[..., lo]
+    return low, (low if k % 2 else np.fmin.reduce(part[..., lo + 1:], axis=-1))
 
 
 #: SES rows up to this many bins have their comb index matrices cached (:func:`_comb_lines`).
@@ -273,11 +286,11 @@ def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
     n = x.size
     d = next((d for d in range(max(1, n_fft // max(n, 1)), 0, -1) if n_fft % d == 0), 1)
     if d < 2:  # no shorter transform: the padded one itself
-        return np.abs(sfft.rfft(x, n=n_fft)[:n_bins])
+        return np.abs(_fft.rfft(x, n=n_fft)[:n_bins])
     m_len = n_fft // d
     q_len = -(-n_bins // d)
     out = np.empty(q_len * d)
-    out[0::d] = np.abs(sfft.rfft(x, n=m_len)[:q_len])
+    out[0::d] = np.abs(_fft.rfft(x, n=m_len)[:q_len])
     buf = np.empty(m_len, dtype=complex)
     for r in range(1, d // 2 + 1):
         for a in range(0, n, _TWIDDLE_CHUNK):
@@ -288,7 +301,7 @@ def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
             np.sin(angle, out=seg.imag)
             seg *= x[a:a + angle.size]
         buf[n:] = 0.0
-        spec = sfft.fft(buf, overwrite_x=True)
+        spec = _fft.fft(buf, overwrite_x=True)
         out[r::d] = np.abs(spec[:q_len])
         if d - r != r:
             out[d - r::d] = np.abs(spec[m_len - 1:m_len - 1 - q_len:-1]) if q_len < m_len else np.abs(
@@ -315,7 +328,7 @@ def _chirp_plan(n: int, n_fft: int, n_bins: int):
     b[:n_bins] = np.conj(chirp[:n_bins])
     if n > 1:
         b[size - n + 1:] = np.conj(chirp[1:n][::-1])
-    return _ro(chirp), _ro(sfft.fft(b)), size
+    return _ro(chirp), _ro(_fft.fft(b)), size
 
 
 def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
@@ -333,9 +346,9 @@ def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
     """
     x = np.asarray(x, dtype=float)
     chirp, filt, size = _chirp_plan(x.size, int(n_fft), int(n_bins))
-    spec = sfft.fft(x * chirp[:x.size], n=size)
+    spec = _fft.fft(x * chirp[:x.size], n=size)
     spec *= filt
-    return np.abs(sfft.ifft(spec, overwrite_x=True)[:n_bins])
+    return np.abs(_fft.ifft(spec, overwrite_x=True)[:n_bins])
 
 
 def comb_reach_hz(f0s_and_harmonics, slip_tolerance: float, native_df_hz: float) -> float:
@@ -458,18 +471,26 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
     n_t, n_h = f0s.size, int(n_harmonics)
     sizes = [s.shape[-1] for s in ses_rows]
     counts = [s.shape[0] for s in ses_rows]
+    # one number per matrix (band selection's rows) or one per band
+    scalar = all(isinstance(m, float | int) for m in max_hz_rows)
     for s, m in zip(sizes, max_hz_rows, strict=True):
-        if not np.max(m) <= (s - 2) * df_hz:
-            raise ParameterError(f"max_hz={np.max(m)!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
+        top = m if scalar else np.max(m)
+        if not top <= (s - 2) * df_hz:
+            raise ParameterError(f"max_hz={top!r} reaches the end of a {s}-bin SES (df {df_hz!r} Hz)")
     widx, wmask, bg_idx, line_ok, w_eff, top_hz = _comb_lines(
         tuple(float(f) for f in f0s), n_h, float(slip_tolerance), float(df_hz), float(native_df_hz),
         int(max(sizes)), ())
     flat = np.concatenate([np.asarray(s, dtype=float).ravel() for s in ses_rows])
     # per band (all matrices in turn): where its bins start in ``flat``
     offsets = np.cumsum([0, *[c * s for c, s in zip(counts, sizes, strict=True)]])
-    starts = np.concatenate([o + np.arange(c) * s for o, c, s in zip(offsets, counts, sizes, strict=False)])
-    max_hz = np.concatenate([np.broadcast_to(np.asarray(m, dtype=float), (c,))
-                             for m, c in zip(max_hz_rows, counts, strict=True)])
+    first_band = np.repeat(np.cumsum([0, *counts[:-1]]), counts)  # each band's matrix's first band
+    starts = (np.repeat(offsets[:-1], counts)
+              + (np.arange(first_band.size) - first_band) * np.repeat(sizes, counts))
+    if scalar:
+        max_hz = np.repeat(np.array(max_hz_rows, dtype=float), counts)
+    else:
+        max_hz = np.concatenate([np.broadcast_to(np.asarray(m, dtype=float), (c,))
+                                 for m, c in zip(max_hz_rows, counts, strict=True)])
     usable = np.asarray(line_ok) & (np.asarray(top_hz) <= max_hz[:, None])  # (bands, L)
     # only the (band, line) pairs a band can use are read (the others are marked unavailable
     # whatever is read there: a fine row's narrow bands hold few of a long record's lines)
@@ -490,10 +511,8 @@ def harmonic_scores_rows(ses_rows, df_hz, f0_hz, *, n_harmonics, slip_tolerance,
         rows = np.flatnonzero(usable[:, i])
         if rows.size == 0:
             continue
-        k = r.size
-        mid = ((k - 1) // 2, k // 2)
-        part = np.partition(flat[starts[rows, None] + r[None, :]], mid, axis=-1)
-        med[rows, i] = 0.5 * (part[:, mid[0]] + part[:, mid[1]])
+        low, high = _middle_order_statistics(flat[starts[rows, None] + r[None, :]])
+        med[rows, i] = 0.5 * (low + high)
     ok = usable & (med > 0)
     rho = np.where(ok, peak / np.where(med > 0, med, 1.0), np.nan)
     lp = np.where(ok, _log_p_line(np.nan_to_num(rho), np.asarray(w_eff)), np.nan).reshape(-1, n_t, n_h)
@@ -608,6 +627,39 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+#: Records up to this length keep their SES window cached (:func:`_ses_window`).
+SES_WINDOW_CACHE_MAX = 1 << 18
+
+
+def _ses_window(n):
+    """``np.hanning(n + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
+    (cached up to :data:`SES_WINDOW_CACHE_MAX` points: the same length recurs on every record)."""
+    return _ses_window_cached(n) if n <= SES_WINDOW_CACHE_MAX else _ses_window_cached.__wrapped__(n)
+
+
+@functools.lru_cache(maxsize=4)
+def _ses_window_cached(n):
+    win = np.hanning(n + 2)[1:-1]
+    win.setflags(write=False)
+    return win, win.sum()
+
+
+@functools.lru_cache(maxsize=64)
+def _shaft_lines_near_faults(ff_items: tuple, fr: float, n_h: int, n_shaft: int, tol: float,
+                             native_df: float) -> tuple:
+    """The shaft harmonics ``k·fr`` (k ≤ n_shaft) within a line's tolerance of a fault line: every
+    fault line up to the top shaft harmonic (the cage only to n_h: its dense high harmonics would
+    cover the whole axis). Cached: one machine's records repeat the same combs."""
+    top_hz = n_shaft * fr
+    comb_hz = [
+        h * f
+        for k, f in ff_items
+        for h in range(1, (n_h if k == "cage" else math.ceil(top_hz / f)) + 1)
+    ]
+    shaft_lines = [(k + 1) * fr for k in range(n_shaft)]
+    return tuple(s for s in shaft_lines if any(abs(s - c) <= tol * c + native_df for c in comb_hz))
+
+
 def _refine_peak(spec, k):
     """Gaussian (log-parabolic) interpolation of a peak at index k; returns fractional index."""
     if k <= 0 or k >= spec.size - 1:
@@ -697,7 +749,7 @@ def identify_fault(
     e2 = squared_envelope(x)
     release_memory(n)
     e2 -= e2.mean()
-    win = np.hanning(n + 2)[1:-1]
+    win, win_sum = _ses_window(n)
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
     df = fs / n_fft
     native_df = fs / n
@@ -716,12 +768,12 @@ def identify_fault(
         ses = padded_spectrum_bins(e2, n_fft, n_need)
         del e2
     else:
-        spec = sfft.rfft(e2, n=n_fft)
+        spec = _fft.rfft(e2, n=n_fft)
         del e2  # the zero-padded spectrum is the memory peak of a long record: free what is done with
         # |spec| written over the spectrum's own real parts (element i is read before it is written),
         # so the magnitude needs no second array of the padded length
         ses = np.abs(spec, out=spec.real)
-    ses *= 2.0 / win.sum()
+    ses *= 2.0 / win_sum
     release_memory(n)
 
     def evidence(f0, exclude=()):
@@ -740,16 +792,8 @@ def identify_fault(
     if shaft_speed_hz is not None:
         fr = shaft_speed_hz
         n_shaft = max(n_h, math.ceil(n_h * max(ff.values()) / fr))
-        top_hz = n_shaft * fr
-        # every fault line up to the top shaft harmonic (the cage only to n_h: its dense high
-        # harmonics would cover the whole axis)
-        comb_hz = [
-            h * f
-            for k, f in ff.items()
-            for h in range(1, (n_h if k == "cage" else math.ceil(top_hz / f)) + 1)
-        ]
         shaft_lines = [(k + 1) * fr for k in range(n_shaft)]
-        near = [s for s in shaft_lines if any(abs(s - c) <= tol * c + native_df for c in comb_hz)]
+        near = list(_shaft_lines_near_faults(tuple(ff.items()), fr, n_h, n_shaft, tol, native_df))
         shaft_res = harmonic_evidence(
             ses, df, fr, n_harmonics=n_shaft, slip_tolerance=tol, native_df_hz=native_df, exclude_hz=near
         )

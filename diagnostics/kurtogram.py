@@ -30,6 +30,7 @@ import scipy.fft as sfft
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
+from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
 from diagnostics._memory import release_memory
 from diagnostics.faults import (
@@ -113,7 +114,7 @@ def spectral_kurtosis(x, fs, *, nperseg: int, noverlap: int | None = None, windo
             f"nperseg={nperseg} with noverlap={noverlap} gives {frames.shape[0]} frame(s) of the "
             f"{x.size}-sample record; at least 2 are needed (use a shorter nperseg)"
         )
-    spec = sfft.rfft(frames * sps.get_window(window, int(nperseg)), axis=-1)
+    spec = _fft.rfft(frames * sps.get_window(window, int(nperseg)), axis=-1)
     p2 = spec.real**2 + spec.imag**2
     m2 = p2.mean(axis=0)
     m4 = (p2**2).mean(axis=0)
@@ -264,7 +265,7 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
     """Yield (level, lo_hz, hi_hz, complex envelopes (bands, oversample·m)) per row, a row of a long
     record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`)."""
     n = x.size
-    spec = sfft.rfft(x - x.mean())
+    spec = _fft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
         m = _envelope_length(_band_starts(n, n_bands)[2])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
@@ -277,7 +278,7 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
             bands = np.zeros((idx.shape[0], oversample * m), dtype=complex)
             np.take(spec, idx, out=bands[:, :idx.shape[1]], mode="clip")
             bands[:, :idx.shape[1]][~mask] = 0.0
-            env = sfft.ifft(bands, axis=-1, overwrite_x=True)
+            env = _fft.ifft(bands, axis=-1, overwrite_x=True)
             yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
         release_memory(n)
@@ -313,14 +314,23 @@ def _whole_rows(rows_out):
 
 
 def _kurt(env):
-    c = env - env.mean(axis=-1, keepdims=True)
+    # the numbers of ``c = env - env.mean(-1)``, ``p = (c.real/s)**2 + (c.imag/s)**2``,
+    # ``p.mean(-1)`` and ``(p**2).mean(-1)``, the products formed in place (sum / count is what
+    # ndarray.mean computes; ~26 calls per record, where the temporaries cost as much as the sums)
+    m = env.shape[-1]
+    c = env - np.add.reduce(env, axis=-1, keepdims=True) / m
     # kurtosis is scale-free: normalise each band so the 4th powers neither overflow nor underflow
     # (real divisions of parts no larger than the divisor: no overflow even for subnormal bands)
     s = np.abs(c).max(axis=-1, keepdims=True)
-    s = np.where(s > 0, s, 1.0)
-    p = (c.real / s) ** 2 + (c.imag / s) ** 2
-    m2 = p.mean(axis=-1)
-    m4 = (p**2).mean(axis=-1)
+    s[~(s > 0)] = 1.0
+    p = c.real / s
+    p *= p
+    im = c.imag / s
+    im *= im
+    p += im
+    m2 = np.add.reduce(p, axis=-1) / m
+    p *= p
+    m4 = np.add.reduce(p, axis=-1) / m
     return np.where(m2 > 0, m4 / np.where(m2 > 0, m2, 1.0) ** 2 - 2.0, 0.0)
 
 
@@ -404,8 +414,14 @@ SES_COLUMN_MARGIN = 8
 
 
 def _comb_fits(f0s, n_h, width):
-    """Which combs a band of ``width`` Hz can carry (at least ``min(2, n_h)`` harmonics)."""
-    return np.array([math.floor(width / f0) >= min(2, n_h) + 0.5 for f0 in f0s])
+    """Which combs a band of ``width`` Hz can carry (at least ``min(2, n_h)`` harmonics), read-only
+    (cached: the same few band widths and combs recur on every row and record of a machine)."""
+    return _comb_fits_cached(tuple(float(f) for f in f0s), int(n_h), float(width))
+
+
+@functools.lru_cache(maxsize=512)
+def _comb_fits_cached(f0s: tuple, n_h: int, width: float) -> np.ndarray:
+    return _ro([math.floor(width / f0) >= min(2, n_h) + 0.5 for f0 in f0s])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -445,7 +461,7 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         e2 *= win
-        ses = np.abs(sfft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
+        ses = np.abs(_fft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
         yield level, lo, hi, kurt, ses, m2
 
 
@@ -624,7 +640,7 @@ def select_band(
         kinds = np.array(list(ff), dtype=object)
         f0s = np.array(list(ff.values()))
         n_cols = ses_columns(fs, n, ff, n_harmonics=n_h, slip_tolerance=tol)
-        fits_of = functools.partial(_comb_fits, f0s, n_h)
+        fits_of = functools.partial(_comb_fits, tuple(ff.values()), n_h)
         rows = _spectra_rows(spectra, x, fs, n_levels, n_cols, lambda width: fits_of(width).any())
     else:
         rows = ((lv, lo, hi, _kurt(env[:, ::2]), None, None)
@@ -668,15 +684,21 @@ def select_band(
         scored = harmonic_scores_rows([p[1] for p in pending], native_df, f0s, n_harmonics=n_h,
                                       slip_tolerance=tol, native_df_hz=native_df,
                                       max_hz_rows=[p[2] for p in pending])
-        for (r, _, _, fits), (score, available) in zip(pending, scored, strict=True):
-            # the types too wide for the band take no part (-inf: argmax picks among the others, in
-            # their order, as when only they were scored)
-            sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
-            sc[:, ~fits] = -np.inf
-            k = np.argmax(sc, axis=-1)
-            best = sc[np.arange(sc.shape[0]), k]
-            row_scores[r] = best
-            row_types[r] = np.where(best > 0, kinds[k], "")
+        # every pending band at once (the operations are per band): the types too wide for the band
+        # take no part (-inf: argmax picks among the others, in their order, as when only they were
+        # scored)
+        score = np.concatenate([sc for sc, _ in scored])
+        available = np.concatenate([av for _, av in scored])
+        fits = np.concatenate([np.broadcast_to(p[3], (p[1].shape[0], p[3].size)) for p in pending])
+        sc = np.where(available.sum(axis=-1) >= min(2, n_h), score, 0.0)
+        sc[~fits] = -np.inf
+        k = np.argmax(sc, axis=-1)
+        best = sc[np.arange(sc.shape[0]), k]
+        types = np.where(best > 0, kinds[k], "")
+        a = 0
+        for r, ses, _, _ in pending:
+            row_scores[r], row_types[r] = best[a:a + ses.shape[0]], types[a:a + ses.shape[0]]
+            a += ses.shape[0]
     kg = _assemble(fs, n, n_levels, _whole_rows(rows_out))
     width = kg.band_hi_hz - kg.band_lo_hz
 

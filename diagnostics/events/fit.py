@@ -126,17 +126,19 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
                        template=template, noise_rms=passages.noise_rms, notes=tuple(notes))
 
 
-def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: EventSettings) -> TwoEventFit:
+def refine_fit(source, fs, passages: Passages, fit: TwoEventFit, settings: EventSettings, *,
+               spectrum: np.ndarray | None = None) -> TwoEventFit:
     """Second pass in ``refine_highpass_fractions`` when T_AB is at least ``refine_min_samples``.
 
     The first pass has placed A and B, so the longer pulse of the narrower band no longer risks a
     wrong lobe, and less of the ringing A excites leaks under B. ``fit`` comes back unchanged when
-    the pass is off, too short, or moves the events too far.
+    the pass is off, too short, or moves the events too far. ``spectrum``: the record's
+    :func:`~diagnostics.events.timing.padded_spectrum`, when the first pass has it.
     """
     if settings.refine_highpass_fractions is None or (fit.t_b - fit.t_a) < settings.refine_min_samples:
         return fit
     refine = _refine_settings(tuple(settings.refine_highpass_fractions), tuple(settings.lowpass_fractions))
-    y2 = timing_signal(source, fs, settings=refine)
+    y2 = timing_signal(source, fs, settings=refine, spectrum=spectrum)
     windows2 = _windows(y2, passages.anchors - passages.pre, passages.length)
     pulse2 = step_pulse(refine)
     t_a2, t_b2, coef2, window2 = _fit_pair(windows2.mean(axis=0), pulse2, fit.t_a, fit.t_b,
@@ -301,13 +303,17 @@ def _onset_scan(y, n, step, grid, *, sign, before=6.0, after=2.0, keep=0.8, min_
         ym_all, rel_all = y[idx], n[idx] - grid[sel][:, None]
         base_all = np.stack([np.ones_like(rel_all), rel_all], axis=-1)
         full_all = np.concatenate([base_all, step(rel_all)[..., None]], axis=-1)
-        c0_all = _lstsq_stack(base_all, ym_all)
         c1_all = _lstsq_stack(full_all, ym_all)
-        rss0 = _rss_stack(ym_all, base_all, c0_all)
-        rss1 = _rss_stack(ym_all, full_all, c1_all)
         ok = np.sign(c1_all[:, 2]) == sign
+        if not ok.any():
+            continue
+        # the background-only fit only where the step has the sign looked for (each matrix of a
+        # stack is solved on its own: the same solutions as solving them all)
+        base_ok, ym_ok = base_all[ok], ym_all[ok]
+        rss0 = _rss_stack(ym_ok, base_ok, _lstsq_stack(base_ok, ym_ok))
+        rss1 = _rss_stack(ym_ok, full_all[ok], c1_all[ok])
         at = np.asarray(sel)[ok]
-        shares[at] = 1.0 - rss1[ok] / np.maximum(rss0[ok], 1e-300)
+        shares[at] = 1.0 - rss1 / np.maximum(rss0, 1e-300)
         heights[at] = np.abs(c1_all[ok, 2])
     return _first_onset(grid, shares, heights, keep=keep, min_height=min_height)
 
