@@ -59,7 +59,7 @@ import numpy as np
 import scipy.fft as sfft
 
 from diagnostics.faults import harmonic_scores_rows
-from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner
+from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner, ses_bins
 from spall_core.errors import ParameterError
 
 __all__ = [
@@ -369,7 +369,8 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             win, win_sum = _hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
             los.append(lo[rows])
             his.append(hi[rows])
-            sess.append(np.abs(sfft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win_sum))
+            e2 *= win
+            sess.append(ses_bins(e2, max_cols, n) * (2.0 / win_sum))
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)

@@ -31,6 +31,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy import signal as sps
 
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._chirp import chirp_dft_rows
 from diagnostics._memory import release_memory
 from diagnostics.faults import (
     _check_n_harmonics,
@@ -445,8 +446,36 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         e2 *= win
-        ses = np.abs(sfft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
+        ses = ses_bins(e2, n_cols, x.size)
+        ses *= 2.0 / win_sum
         yield level, lo, hi, kurt, ses, m2
+
+
+#: Records longer than this take the first SES bins of a long band whose length is not a fast FFT
+#: length by Bluestein's chirp (:func:`ses_bins`); shorter ones (the rigs' records, up to 65,536
+#: samples) keep pocketfft's numbers bit for bit.
+CHIRP_MIN_SAMPLES = 1 << 16
+#: ... and only for band envelopes of at least this many samples, of which at most a
+#: :data:`CHIRP_MAX_BIN_FRACTION` of the bins is wanted: there the convolution of about
+#: ``length + bins`` fast points is 2–3.5 × cheaper than pocketfft's own transform (measured on this
+#: machine; shorter or mostly wanted transforms gain nothing).
+CHIRP_MIN_LENGTH = 1 << 15
+CHIRP_MAX_BIN_FRACTION = 0.25
+
+
+def ses_bins(e2w, n_cols: int, n_samples: int) -> np.ndarray:
+    """``|rfft(e2w)[:, :n_cols]|`` of the windowed squared envelopes ``e2w`` (bands, length) of an
+    ``n_samples`` record: by pocketfft, or, for a long band whose length has a large prime factor
+    and of which only a few bins are read, by Bluestein's chirp over a fast length
+    (:func:`diagnostics._chirp.chirp_dft_rows`; the same DFT to ~1e-15 of its peak). ``e2w`` may
+    be overwritten."""
+    length = e2w.shape[1]
+    n_cols = min(int(n_cols), length // 2 + 1)
+    if (n_samples > CHIRP_MIN_SAMPLES and length >= CHIRP_MIN_LENGTH
+            and n_cols <= CHIRP_MAX_BIN_FRACTION * length
+            and sfft.next_fast_len(length, real=True) != length):
+        return np.abs(chirp_dft_rows(e2w, length, n_cols, sign=-1))
+    return np.abs(sfft.rfft(e2w, axis=-1, overwrite_x=True)[:, :n_cols])
 
 
 def _spectra_rows(spectra, x, fs, n_levels, n_cols, need):
