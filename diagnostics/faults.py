@@ -60,9 +60,13 @@ SES_KEEP_FAULT_MULTIPLE = 10.0
 BINS_ONLY_MIN_SAMPLES = 1 << 18
 #: Records up to this length get the same bins from Bluestein's chirp transform
 #: (:func:`chirp_spectrum_bins`): one transform of about ``N + bins`` points instead of the padded one
-#: of ``8·N`` (3–4 × less work), its chirp filter cached per length. They agree with the padded FFT to
-#: ~1e-13 of the spectrum's peak. Above it, :func:`padded_spectrum_bins` (its memory is one phase).
-CHIRP_MAX_SAMPLES = 1 << 18
+#: of ``8·N`` (3–4 × less work), its chirp filter cached per length up to :data:`CHIRP_CACHE_SAMPLES`
+#: (a longer record's is rebuilt for each of its two identifications: its ~40 bytes a sample are not
+#: kept). They agree with the padded FFT to ~1e-13 of the spectrum's peak. Above it (2·10⁶ samples;
+#: the transform's temporaries are ~80 bytes a sample), :func:`padded_spectrum_bins` (its memory is
+#: one phase; at 10⁶ samples it took 0.35 s against the chirp's ~0.1 s).
+CHIRP_MAX_SAMPLES = 1 << 21
+CHIRP_CACHE_SAMPLES = 1 << 18
 #: Bins kept beyond the last one a comb's background reaches: a line is usable only while its
 #: background ends at least one bin before the array's end (``bhi + 1 < n_bins``).
 BINS_MARGIN = 4
@@ -332,7 +336,8 @@ def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
     n_bins : int in [1, n_fft // 2 + 1]
     """
     x = np.asarray(x, dtype=float)
-    chirp, filt, size = _chirp_plan(x.size, int(n_fft), int(n_bins))
+    plan = _chirp_plan if x.size <= CHIRP_CACHE_SAMPLES else _chirp_plan.__wrapped__
+    chirp, filt, size = plan(x.size, int(n_fft), int(n_bins))
     spec = sfft.fft(x * chirp[:x.size], n=size)
     spec *= filt
     return np.abs(sfft.ifft(spec, overwrite_x=True)[:n_bins])

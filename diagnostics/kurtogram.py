@@ -485,9 +485,30 @@ def _spectra_rows(spectra, x, fs, n_levels, n_cols, need):
     return _ses_rows(x, fs, n_levels, n_cols, need)
 
 
+#: A record's filter bank is held for band selection and the detection test to share while its SES
+#: rows hold at most this many numbers (128 MB): every record up to :data:`CACHED_BANK_SAMPLES`, a
+#: 10⁶-sample rig record (~6·10⁶ numbers, 46 MB), not a 10⁷-sample one (~6·10⁷). A longer record's
+#: bank is computed once for each and streamed (bounded memory).
+SHARED_BANK_FLOATS = 1 << 24
+
+
+def bank_floats(n: int, n_cols: int, n_levels: int | None = None) -> int:
+    """Numbers the SES rows of :func:`band_spectra` hold for an ``n``-sample record (``n_cols`` bins
+    a band at most, fewer in a band whose SES is shorter)."""
+    n_levels = _check_levels(n_levels, n)
+    return sum(n_bands * min(int(n_cols), _envelope_length(_band_starts(n, n_bands)[2]) + 1)
+               for _, n_bands in _rows(n_levels))
+
+
+def shares_bank(n: int, n_cols: int, n_levels: int | None = None) -> bool:
+    """Whether an ``n``-sample record's bank of ``n_cols`` SES bins is held for sharing
+    (:data:`SHARED_BANK_FLOATS`)."""
+    return n <= CACHED_BANK_SAMPLES or bank_floats(n, n_cols, n_levels) <= SHARED_BANK_FLOATS
+
+
 def band_spectra(x, fs, *, n_levels: int | None = None, n_cols: int) -> BandSpectra:
-    """The :class:`BandSpectra` of record ``x`` (every row held: for records up to
-    :data:`CACHED_BANK_SAMPLES`, whose rows are small).
+    """The :class:`BandSpectra` of record ``x`` (every row held: for records whose rows are small
+    enough, :func:`shares_bank`).
 
     Parameters
     ----------

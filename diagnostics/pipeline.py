@@ -21,7 +21,7 @@ from diagnostics.detection import DetectionSettings, comb_columns, detect_fault
 from diagnostics.events import EventSettings, locate_events
 from diagnostics.events.impacts import FiniteBallMapping, ImpactSettings, locate_impacts
 from diagnostics.faults import identify_fault
-from diagnostics.kurtogram import CACHED_BANK_SAMPLES, band_spectra, select_band, ses_columns
+from diagnostics.kurtogram import band_spectra, select_band, ses_columns, shares_bank
 from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
 from diagnostics.results import Diagnosis, DiagnosisStages, Passage
@@ -133,17 +133,17 @@ class DiagnosisPipeline:
         release()
         stages["prewhitened"] = pw
         # band selection on the raw record and the detection test read the same filter bank: on a
-        # record short enough to hold its rows, it is computed once for both
+        # record whose rows are small enough to hold, it is computed once for both
         raw_spectra = None
-        share = c.detection is not None and sig.size <= CACHED_BANK_SAMPLES
+        share = c.detection is not None and shares_bank(
+            sig.size, bank_columns := max(ses_columns(fs, sig.size, ff, n_harmonics=c.n_harmonics,
+                                                      slip_tolerance=c.slip_tolerance),
+                                          comb_columns(fs, sig.size, ff, settings=c.detection)))
 
         def raw_bands():
             nonlocal raw_spectra
             if share and raw_spectra is None:
-                n_cols = max(ses_columns(fs, sig.size, ff, n_harmonics=c.n_harmonics,
-                                         slip_tolerance=c.slip_tolerance),
-                             comb_columns(fs, sig.size, ff, settings=c.detection))
-                raw_spectra = band_spectra(sig, fs, n_cols=n_cols)
+                raw_spectra = band_spectra(sig, fs, n_cols=bank_columns)
             return raw_spectra
 
         band, fid = identify(pw, raw_bands() if pw is sig else None)
