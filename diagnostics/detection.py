@@ -355,7 +355,10 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             his.append(hi[rows])
             sess.append(ses[rows, :max_cols] * (0.5 * (2.0 * m2 / n) ** 2))
     else:
-        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
+        def keep(lo, hi):  # the bands read below: only they are computed
+            return (lo >= f_vc) & (hi - lo >= (n_h + 0.5) * f0s.min() / 0.9)
+
+        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2, keep=keep):
             width = hi[0] - lo[0]
             rows = lo >= f_vc
             if not rows.any() or width < (n_h + 0.5) * f0s.min() / 0.9:

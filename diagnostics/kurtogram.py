@@ -261,25 +261,40 @@ def _envelope_length(m: int) -> int:
     return m if m <= EXACT_BAND_BINS else sfft.next_fast_len(m)
 
 
-def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
+def _filter_bank(x, fs, n_levels, *, oversample: int = 1, keep=None):
     """Yield (level, lo_hz, hi_hz, complex envelopes (bands, oversample·m)) per row, a row of a long
-    record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`)."""
+    record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`).
+
+    ``keep(lo_hz, hi_hz)``, optional: a row's bands to compute (boolean mask over its band edges);
+    the others are left out, and a row without any is not yielded (each band is transformed on its
+    own: the kept bands' envelopes are those of the whole row, bit for bit)."""
     n = x.size
     spec = sfft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
         m = _envelope_length(_band_starts(n, n_bands)[2])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
+        los, his = edges[:-1], edges[1:]
+        chosen = None
+        if keep is not None:
+            sel = np.asarray(keep(los, his), dtype=bool)
+            if not sel.any():
+                continue
+            if not sel.all():
+                chosen = np.flatnonzero(sel)
+                los, his = los[chosen], his[chosen]
+        n_out = n_bands if chosen is None else chosen.size
         step = max(1, BANK_BLOCK // (oversample * m))
-        for a in range(0, n_bands, step):
-            whole = a == 0 and step >= n_bands and n <= CACHED_BANK_SAMPLES
-            idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, slice(a, a + step))
+        for a in range(0, n_out, step):
+            whole = a == 0 and step >= n_out and n <= CACHED_BANK_SAMPLES and chosen is None
+            rows = slice(a, a + step) if chosen is None else chosen[a:a + step]
+            idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, rows)
             # the bins gathered straight into the zero-padded transform input, transformed in place
             # (the numbers of ``ifft(where(mask, spec[idx], 0), n=oversample·m)``, one copy fewer)
             bands = np.zeros((idx.shape[0], oversample * m), dtype=complex)
             np.take(spec, idx, out=bands[:, :idx.shape[1]], mode="clip")
             bands[:, :idx.shape[1]][~mask] = 0.0
             env = sfft.ifft(bands, axis=-1, overwrite_x=True)
-            yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
+            yield level, los[a:a + step], his[a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
         release_memory(n)
 
