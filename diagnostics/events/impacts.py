@@ -430,9 +430,12 @@ def _foot_candidates(seg, k_end):
         return ks
     n = seg.size
     i = np.arange(n, dtype=float)
-    c1 = np.r_[0.0, np.cumsum(seg)]
-    c2 = np.r_[0.0, np.cumsum(seg * seg)]
-    ci = np.r_[0.0, np.cumsum(i * seg)]
+    # the cumulative sums from 0 (np.r_'s numbers: its index parsing was a third of this function's
+    # cost, ~300 calls per record in the bootstrap)
+    c1, c2, ci = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
+    np.cumsum(seg, out=c1[1:])
+    np.cumsum(seg * seg, out=c2[1:])
+    np.cumsum(i * seg, out=ci[1:])
     k = ks.astype(float)
     m = n - k
     flat = c1[ks] / k
