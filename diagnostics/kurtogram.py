@@ -486,9 +486,11 @@ def ses_bins(e2w, n_cols: int, n_samples: int) -> np.ndarray:
     be overwritten."""
     length = e2w.shape[1]
     n_cols = min(int(n_cols), length // 2 + 1)
+    # a length with a large prime factor only (not one of 2, 3, 5, 7, 11, which pocketfft transforms
+    # directly): the bands above EXACT_BAND_BINS bins, which have fast lengths, never take the chirp
     if (n_samples > CHIRP_MIN_SAMPLES and length >= CHIRP_MIN_LENGTH
             and n_cols <= CHIRP_MAX_BIN_FRACTION * length
-            and sfft.next_fast_len(length, real=True) != length):
+            and sfft.next_fast_len(length) != length):
         return np.abs(chirp_dft_rows(e2w, length, n_cols, sign=-1))
     return np.abs(sfft.rfft(e2w, axis=-1, overwrite_x=True)[:, :n_cols])
 

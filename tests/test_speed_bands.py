@@ -60,9 +60,11 @@ def test_ses_bins_by_chirp_are_the_rfft_bins_and_short_records_keep_pocketfft(mo
     got = kurtogram.ses_bins(e2.copy(), 2000, 262144)
     assert calls and got.shape == ref.shape
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * ref.max())
-    # a record up to CHIRP_MIN_SAMPLES, most bins wanted, or a fast length: pocketfft, bit for bit
+    # a record up to CHIRP_MIN_SAMPLES, most bins wanted, or a length without a large prime factor:
+    # pocketfft, bit for bit
     calls.clear()
-    for arr, cols, n in ((e2, 2000, 65536), (e2, 40000, 262144), (e2[:, :65536], 2000, 262144)):
+    for arr, cols, n in ((e2, 2000, 65536), (e2, 40000, 262144), (e2[:, :65536], 2000, 262144),
+                         (e2[:, :70000], 2000, 262144)):  # 2^4·5^4·7: pocketfft transforms it directly
         ref = np.abs(sfft.rfft(arr, axis=-1)[:, :cols])
         assert np.array_equal(kurtogram.ses_bins(arr.copy(), cols, n), ref)
     assert not calls
