@@ -59,7 +59,7 @@ import numpy as np
 
 from diagnostics import _fft, _numeric
 from diagnostics.faults import harmonic_scores_rows
-from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner
+from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner, ses_bins
 from spall_core.errors import ParameterError
 
 __all__ = [
@@ -355,7 +355,10 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             his.append(hi[rows])
             sess.append(ses[rows, :max_cols] * (0.5 * (2.0 * m2 / n) ** 2))
     else:
-        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2):
+        def keep(lo, hi):  # the bands read below: only they are computed
+            return (lo >= f_vc) & (hi - lo >= (n_h + 0.5) * f0s.min() / 0.9)
+
+        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2, keep=keep):
             width = hi[0] - lo[0]
             rows = lo >= f_vc
             if not rows.any() or width < (n_h + 0.5) * f0s.min() / 0.9:
@@ -369,7 +372,8 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             win, win_sum = _hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
             los.append(lo[rows])
             his.append(hi[rows])
-            sess.append(np.abs(_fft.rfft(e2 * win, axis=-1)[:, :max_cols]) * (2.0 / win_sum))
+            e2 *= win
+            sess.append(ses_bins(e2, max_cols, n) * (2.0 / win_sum))
     if not los:
         return empty
     lo, hi = np.concatenate(los), np.concatenate(his)

@@ -32,6 +32,7 @@ from scipy import signal as sps
 
 from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._chirp import chirp_dft_rows
 from diagnostics._memory import release_memory
 from diagnostics.faults import (
     _check_n_harmonics,
@@ -261,25 +262,40 @@ def _envelope_length(m: int) -> int:
     return m if m <= EXACT_BAND_BINS else sfft.next_fast_len(m)
 
 
-def _filter_bank(x, fs, n_levels, *, oversample: int = 1):
+def _filter_bank(x, fs, n_levels, *, oversample: int = 1, keep=None):
     """Yield (level, lo_hz, hi_hz, complex envelopes (bands, oversample·m)) per row, a row of a long
-    record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`)."""
+    record in consecutive blocks of its bands (:data:`BANK_BLOCK`; see :func:`_whole_rows`).
+
+    ``keep(lo_hz, hi_hz)``, optional: a row's bands to compute (boolean mask over its band edges);
+    the others are left out, and a row without any is not yielded (each band is transformed on its
+    own: the kept bands' envelopes are those of the whole row, bit for bit)."""
     n = x.size
     spec = _fft.rfft(x - x.mean())
     for level, n_bands in _rows(n_levels):
         m = _envelope_length(_band_starts(n, n_bands)[2])
         edges = np.arange(n_bands + 1) * (0.5 * fs / n_bands)
+        los, his = edges[:-1], edges[1:]
+        chosen = None
+        if keep is not None:
+            sel = np.asarray(keep(los, his), dtype=bool)
+            if not sel.any():
+                continue
+            if not sel.all():
+                chosen = np.flatnonzero(sel)
+                los, his = los[chosen], his[chosen]
+        n_out = n_bands if chosen is None else chosen.size
         step = max(1, BANK_BLOCK // (oversample * m))
-        for a in range(0, n_bands, step):
-            whole = a == 0 and step >= n_bands and n <= CACHED_BANK_SAMPLES
-            idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, slice(a, a + step))
+        for a in range(0, n_out, step):
+            whole = a == 0 and step >= n_out and n <= CACHED_BANK_SAMPLES and chosen is None
+            rows = slice(a, a + step) if chosen is None else chosen[a:a + step]
+            idx, mask = _band_bins_cached(n, n_bands) if whole else _band_bins(n, n_bands, rows)
             # the bins gathered straight into the zero-padded transform input, transformed in place
             # (the numbers of ``ifft(where(mask, spec[idx], 0), n=oversample·m)``, one copy fewer)
             bands = np.zeros((idx.shape[0], oversample * m), dtype=complex)
             np.take(spec, idx, out=bands[:, :idx.shape[1]], mode="clip")
             bands[:, :idx.shape[1]][~mask] = 0.0
             env = _fft.ifft(bands, axis=-1, overwrite_x=True)
-            yield level, edges[:-1][a:a + step], edges[1:][a:a + step], env
+            yield level, los[a:a + step], his[a:a + step], env
         # a long record's rows each transform at their own lengths: their plans are not kept
         release_memory(n)
 
@@ -461,8 +477,38 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         e2 -= e2.mean(axis=-1, keepdims=True)
         win, win_sum = _hann_inner(m2)
         e2 *= win
-        ses = np.abs(_fft.rfft(e2, axis=-1, overwrite_x=True)[:, :n_cols]) * (2.0 / win_sum)
+        ses = ses_bins(e2, n_cols, x.size)
+        ses *= 2.0 / win_sum
         yield level, lo, hi, kurt, ses, m2
+
+
+#: Records longer than this take the first SES bins of a long band whose length is not a fast FFT
+#: length by Bluestein's chirp (:func:`ses_bins`); shorter ones (the rigs' records, up to 65,536
+#: samples) keep pocketfft's numbers bit for bit.
+CHIRP_MIN_SAMPLES = 1 << 16
+#: ... and only for band envelopes of at least this many samples, of which at most a
+#: :data:`CHIRP_MAX_BIN_FRACTION` of the bins is wanted: there the convolution of about
+#: ``length + bins`` fast points is 2–3.5 × cheaper than pocketfft's own transform (measured on this
+#: machine; shorter or mostly wanted transforms gain nothing).
+CHIRP_MIN_LENGTH = 1 << 15
+CHIRP_MAX_BIN_FRACTION = 0.25
+
+
+def ses_bins(e2w, n_cols: int, n_samples: int) -> np.ndarray:
+    """``|rfft(e2w)[:, :n_cols]|`` of the windowed squared envelopes ``e2w`` (bands, length) of an
+    ``n_samples`` record: by pocketfft, or, for a long band whose length has a large prime factor
+    and of which only a few bins are read, by Bluestein's chirp over a fast length
+    (:func:`diagnostics._chirp.chirp_dft_rows`; the same DFT to ~1e-15 of its peak). ``e2w`` may
+    be overwritten."""
+    length = e2w.shape[1]
+    n_cols = min(int(n_cols), length // 2 + 1)
+    # a length with a large prime factor only (not one of 2, 3, 5, 7, 11, which pocketfft transforms
+    # directly): the bands above EXACT_BAND_BINS bins, which have fast lengths, never take the chirp
+    if (n_samples > CHIRP_MIN_SAMPLES and length >= CHIRP_MIN_LENGTH
+            and n_cols <= CHIRP_MAX_BIN_FRACTION * length
+            and sfft.next_fast_len(length) != length):
+        return np.abs(chirp_dft_rows(e2w, length, n_cols, sign=-1))
+    return np.abs(_fft.rfft(e2w, axis=-1, overwrite_x=True)[:, :n_cols])
 
 
 def _spectra_rows(spectra, x, fs, n_levels, n_cols, need):
@@ -472,9 +518,30 @@ def _spectra_rows(spectra, x, fs, n_levels, n_cols, need):
     return _ses_rows(x, fs, n_levels, n_cols, need)
 
 
+#: A record's filter bank is held for band selection and the detection test to share while its SES
+#: rows hold at most this many numbers (128 MB): every record up to :data:`CACHED_BANK_SAMPLES`, a
+#: 10⁶-sample rig record (~6·10⁶ numbers, 46 MB), not a 10⁷-sample one (~6·10⁷). A longer record's
+#: bank is computed once for each and streamed (bounded memory).
+SHARED_BANK_FLOATS = 1 << 24
+
+
+def bank_floats(n: int, n_cols: int, n_levels: int | None = None) -> int:
+    """Numbers the SES rows of :func:`band_spectra` hold for an ``n``-sample record (``n_cols`` bins
+    a band at most, fewer in a band whose SES is shorter)."""
+    n_levels = _check_levels(n_levels, n)
+    return sum(n_bands * min(int(n_cols), _envelope_length(_band_starts(n, n_bands)[2]) + 1)
+               for _, n_bands in _rows(n_levels))
+
+
+def shares_bank(n: int, n_cols: int, n_levels: int | None = None) -> bool:
+    """Whether an ``n``-sample record's bank of ``n_cols`` SES bins is held for sharing
+    (:data:`SHARED_BANK_FLOATS`)."""
+    return n <= CACHED_BANK_SAMPLES or bank_floats(n, n_cols, n_levels) <= SHARED_BANK_FLOATS
+
+
 def band_spectra(x, fs, *, n_levels: int | None = None, n_cols: int) -> BandSpectra:
-    """The :class:`BandSpectra` of record ``x`` (every row held: for records up to
-    :data:`CACHED_BANK_SAMPLES`, whose rows are small).
+    """The :class:`BandSpectra` of record ``x`` (every row held: for records whose rows are small
+    enough, :func:`shares_bank`).
 
     Parameters
     ----------
