@@ -36,6 +36,10 @@ __all__ = ["DiagnosisConfig", "DiagnosisPipeline", "diagnose"]
 logger = logging.getLogger(__name__)
 
 
+#: The fault combs whose impacts excite the structure's resonances (the cage comb is a modulation).
+_IMPACT_COMBS = ("outer_race", "inner_race", "ball")
+
+
 @dataclass(frozen=True, kw_only=True)
 class DiagnosisConfig:
     """Settings of every stage (defaults: the values the benchmarks use)."""
@@ -53,6 +57,16 @@ class DiagnosisConfig:
     # the calibrated detection test (diagnostics.detection): a type is reported only when its comb
     # passes at this per-record false-alarm probability; None switches the test off
     detection: DetectionSettings | None = field(default_factory=DetectionSettings)
+    # the detection test passes an impact comb (outer race, inner race, ball), and its statistic (over
+    # its 1 % threshold) is at least this many times the other impact combs' and 1: when the
+    # identification named another type that the test also passes, the type is identified again in
+    # a band chosen for that comb. The margin because the test is calibrated against healthy
+    # bearings, not against the other fault types: a tiny outer-race spall on the realistic path
+    # raises the inner-race or ball comb's statistic to 1.0–1.4× the outer race's (8 of its 180
+    # spalls), while every mis-named paper-path spall measured had 3–7×. The cage comb takes no part:
+    # FTF modulation accompanies the other faults on real rigs (its statistic is 2–13 on CWRU's and
+    # HIT-SM's outer-race files).
+    type_margin: float = 2.0
     # Optional conditioning of the record before the event stage. Both reshape the step pulse the
     # event fit models exactly, and measured at 0 dB (15 kHz resonator, L 1-5 mm, 12 records) each
     # took the resolved share from 11/12 to 0/12, so they are off by default; the event stage's own
@@ -72,6 +86,9 @@ class DiagnosisConfig:
         # options are checked here, before any work
         if self.deconvolution not in (None, "med"):
             raise ParameterError(f"deconvolution={self.deconvolution!r}; choose None or 'med'")
+        if not (isinstance(self.type_margin, int | float) and math.isfinite(self.type_margin)
+                and self.type_margin >= 1):
+            raise ParameterError(f"type_margin={self.type_margin!r} must be a number >= 1")
         if self.denoise is not None and self.denoise not in RULES:
             valid = ", ".join(sorted(RULES))
             raise ParameterError(f"denoise={self.denoise!r}; choose None or one of {valid}")
@@ -120,10 +137,10 @@ class DiagnosisPipeline:
         # a long record's transforms leave large FFT plans behind: released after each stage
         release = functools.partial(release_memory, sig.size)
 
-        def identify(y, spectra=None):
-            band = select_band(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
+        def identify(y, spectra=None, combs=ff):
+            band = select_band(y, fs, fault_frequencies_hz=combs, n_harmonics=c.n_harmonics,
                                slip_tolerance=c.slip_tolerance, spectra=spectra)
-            fid = identify_fault(y, fs, fault_frequencies_hz=ff, n_harmonics=c.n_harmonics,
+            fid = identify_fault(y, fs, fault_frequencies_hz=combs, n_harmonics=c.n_harmonics,
                                  slip_tolerance=c.slip_tolerance, band_hz=band.band_hz,
                                  shaft_speed_hz=vr.shaft_speed_hz)
             release()
@@ -164,6 +181,31 @@ class DiagnosisPipeline:
             raw_spectra = None  # held for the detection only
             release()
             stages["detection"] = det
+            impacting = [k for k in det.detected if k in _IMPACT_COMBS]
+            best = impacting[0] if impacting else None
+            rival = max([1.0] + [v for k, v in det.statistics.items() if k != best and k in _IMPACT_COMBS])
+            if (best is not None and fid.fault_type in det.detected and best != fid.fault_type
+                    and det.statistics[best] >= c.type_margin * rival):
+                # the calibrated test, searching every band of the raw record, passes the comb named
+                # and finds another one decisively stronger: the band chosen for all combs at once was
+                # not that comb's; it is identified again in a band chosen for it, on the record
+                # identified first and on the raw one the test read (pre-whitening also flattens a
+                # periodic fault's own lines). Only a record reported faulty anyway changes its type,
+                # so the false-alarm and miss rates stay those of the test and the identification.
+                for y in [stages["prewhitened"]] + ([sig] if stages["prewhitened"] is not sig else []):
+                    band_b, fid_b = identify(y, combs={best: ff[best]})
+                    if fid_b.fault_type == best:
+                        stages["prewhitened"] = y
+                        break
+                if fid_b.fault_type == best:
+                    notes_b = (f"{best.replace('_', ' ')} identified in a band chosen for its comb "
+                               f"({band_b.band_hz[0]:.0f}–{band_b.band_hz[1]:.0f} Hz): the detection test "
+                               f"finds it stronger ({det.statistics[best]:.2f}) than the "
+                               f"{fid.fault_type.replace('_', ' ')} named first "
+                               f"({det.statistics[fid.fault_type]:.2f})")
+                    band, fid = band_b, fid_b
+                    stages["band"], stages["fault"] = band, fid
+                    notes.append(notes_b)
             named = fid.fault_type if fid.fault_type != "none" else det.strongest
             detection = dict(fault_statistic=det.statistics[named], fault_p_value=det.p_values[named],
                              fault_threshold=1.0)

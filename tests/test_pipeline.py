@@ -154,3 +154,41 @@ def test_no_step_fit_and_no_envelope_events_is_an_answer_not_a_crash(monkeypatch
     # passages only where the path located events (none at all when it found no events)
     assert len(d.passages) == (0 if imp.t_ab_s is None else imp.t_exit_s.size)
     d.to_dict()
+
+
+@pytest.mark.parametrize("case", [
+    # 2 mm at 450 N, 1500 rpm, 20 dB: the narrow band chosen for every comb at once (1440–1920 Hz)
+    # scores the inner-race comb (its 3rd harmonic within 2 % of 5·BPFO); the detection passes it
+    # (1.45) and finds the outer race far stronger (9.6)
+    (2.0, 450.0, 1500.0, 15000.0, 20.0, 1),
+    # 2 mm at 991 N, 1465 rpm, 20 dB (inner race 1.62 against outer race 9.94)
+    (2.0, 991.2142991247869, 1465.0463779913853, 15000.0, 20.0, 335),
+])
+def test_a_comb_the_detection_finds_far_stronger_is_identified_in_its_own_band(case):
+    """The fault type follows the calibrated detection when it passes the type the identification's
+    first band named and finds an impact comb far stronger: that comb is identified again in a band
+    chosen for it, and the spall is then sized as any other."""
+    from diagnostics.faults import identify_fault
+    from diagnostics.kurtogram import select_band
+    from diagnostics.prewhiten import cepstrum_prewhiten
+    from simulator import simulate_record
+    from spall_core.bearing import get_bearing
+
+    width_mm, load_n, rpm, resonance_hz, snr_db, seed = case
+    rec = simulate_record(width_mm * 1e-3, shaft_speed_hz=rpm / 60, load_n=load_n, resonance_hz=resonance_hz,
+                          snr_db=snr_db, seed=seed)
+    d = diagnose(rec.signal, rec.fs_hz, shaft_speed_hz=rpm / 60, bearing="6307")
+    # what the identification alone says, in the band chosen for all combs (the case is what it says)
+    ff = get_bearing("6307").fault_frequencies_hz(rpm / 60)
+    pw = cepstrum_prewhiten(rec.signal)
+    band = select_band(pw, rec.fs_hz, fault_frequencies_hz=ff)
+    alone = identify_fault(pw, rec.fs_hz, fault_frequencies_hz=ff, band_hz=band.band_hz,
+                           shaft_speed_hz=rpm / 60)
+    det = d.stages.detection
+    assert alone.fault_type == "inner_race" and det.is_detected("inner_race")
+    assert det.statistics["outer_race"] >= DiagnosisConfig().type_margin * det.statistics["inner_race"]
+    assert d.fault_type == "outer_race"
+    assert any("identified in a band chosen for its comb" in n for n in d.notes)
+    assert d.width_mm == pytest.approx(width_mm, rel=0.01)
+    assert d.width_ci_mm[0] <= width_mm <= d.width_ci_mm[1]
+
