@@ -23,7 +23,7 @@ import scipy.fft as sfft
 
 from diagnostics import _fft
 
-__all__ = ["chirp_dft_rows", "chirp_plan"]
+__all__ = ["build_chirp_plan", "chirp_dft_rows", "chirp_plan"]
 
 #: Plans of transforms up to this length are cached (a long record's are rebuilt: bounded memory).
 CHIRP_CACHE_MAX = 1 << 18
@@ -37,8 +37,8 @@ def chirp_plan(n_in: int, n_fft: int, n_out: int, sign: int):
     return _chirp_plan_cached.__wrapped__(n_in, n_fft, n_out, sign)
 
 
-@functools.lru_cache(maxsize=32)
-def _chirp_plan_cached(n_in: int, n_fft: int, n_out: int, sign: int):
+def build_chirp_plan(n_in: int, n_fft: int, n_out: int, sign: int):
+    """:func:`chirp_plan`, not cached (for callers with their own cache)."""
     size = sfft.next_fast_len(n_in + n_out - 1)
     j = np.arange(max(n_in, n_out), dtype=np.int64)
     # the angle reduced exactly in integers (j² mod 2·n_fft: the chirp's period in j²), so the chirp
@@ -55,6 +55,9 @@ def _chirp_plan_cached(n_in: int, n_fft: int, n_out: int, sign: int):
     chirp.setflags(write=False)
     kernel.setflags(write=False)
     return chirp, kernel, size
+
+
+_chirp_plan_cached = functools.lru_cache(maxsize=32)(build_chirp_plan)
 
 
 #: Convolution points :func:`chirp_dft_rows` transforms at once (bounds its temporaries).

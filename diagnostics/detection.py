@@ -58,8 +58,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from diagnostics import _fft, _numeric
-from diagnostics.faults import harmonic_scores_rows
-from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, _hann_inner, ses_bins
+from diagnostics.faults import hann_inner, harmonic_scores_rows
+from diagnostics.kurtogram import BandSpectra, _check_levels, _filter_bank, ses_bins
 from spall_core.errors import ParameterError
 
 __all__ = [
@@ -369,7 +369,7 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
             # z = env·2m·2/n and its power |z|²/2, so this scale makes mean(e2) the band power
             e2 *= 0.5 * (2.0 * m2 / n) ** 2
             e2 -= e2.mean(axis=-1, keepdims=True)
-            win, win_sum = _hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
+            win, win_sum = hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
             los.append(lo[rows])
             his.append(hi[rows])
             e2 *= win

@@ -26,6 +26,7 @@ import scipy.fft as sfft
 
 from diagnostics import _fft
 from diagnostics._checks import as_signal, check_fs
+from diagnostics._chirp import build_chirp_plan
 from diagnostics._memory import release_memory
 from diagnostics.envelope import squared_envelope
 from diagnostics.filters import bandpass
@@ -317,22 +318,9 @@ def padded_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
 @functools.lru_cache(maxsize=4)
 def _chirp_plan(n: int, n_fft: int, n_bins: int):
     """Bluestein's chirp ``c[j] = e^{−iπ·j²/n_fft}`` (j < max(n, n_bins)) and the spectrum of its
-    conjugate laid out for a circular convolution of ``L >= n + n_bins − 1`` points (cached, read-only).
-
-    The angle is reduced exactly in integers (``j² mod 2·n_fft``: the chirp's period in ``j²``), so
-    the chirp is accurate to the last bit however long the record.
-    """
-    size = sfft.next_fast_len(n + n_bins - 1)
-    j = np.arange(max(n, n_bins), dtype=np.int64)
-    angle = ((j * j) % (2 * n_fft)).astype(float) * (-np.pi / n_fft)
-    chirp = np.empty(j.size, dtype=complex)
-    np.cos(angle, out=chirp.real)
-    np.sin(angle, out=chirp.imag)
-    b = np.zeros(size, dtype=complex)
-    b[:n_bins] = np.conj(chirp[:n_bins])
-    if n > 1:
-        b[size - n + 1:] = np.conj(chirp[1:n][::-1])
-    return _ro(chirp), _ro(_fft.fft(b)), size
+    conjugate laid out for a circular convolution of ``L >= n + n_bins − 1`` points (cached, read-only;
+    :func:`diagnostics._chirp.build_chirp_plan`)."""
+    return build_chirp_plan(n, n_fft, n_bins, -1)
 
 
 def chirp_spectrum_bins(x, n_fft: int, n_bins: int) -> np.ndarray:
@@ -632,18 +620,18 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-#: Records up to this length keep their SES window cached (:func:`_ses_window`).
-SES_WINDOW_CACHE_MAX = 1 << 18
+#: Windows up to this length are cached (:func:`hann_inner`: the same lengths recur on every record).
+HANN_CACHE_MAX = 1 << 18
 
 
-def _ses_window(n):
+def hann_inner(n):
     """``np.hanning(n + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
-    (cached up to :data:`SES_WINDOW_CACHE_MAX` points: the same length recurs on every record)."""
-    return _ses_window_cached(n) if n <= SES_WINDOW_CACHE_MAX else _ses_window_cached.__wrapped__(n)
+    (cached up to :data:`HANN_CACHE_MAX` points)."""
+    return _hann_inner_cached(n) if n <= HANN_CACHE_MAX else _hann_inner_cached.__wrapped__(n)
 
 
-@functools.lru_cache(maxsize=4)
-def _ses_window_cached(n):
+@functools.lru_cache(maxsize=64)
+def _hann_inner_cached(n):
     win = np.hanning(n + 2)[1:-1]
     win.setflags(write=False)
     return win, win.sum()
@@ -754,7 +742,7 @@ def identify_fault(
     e2 = squared_envelope(x)
     release_memory(n)
     e2 -= e2.mean()
-    win, win_sum = _ses_window(n)
+    win, win_sum = hann_inner(n)
     n_fft = sfft.next_fast_len(int(zero_pad) * n, real=True)
     df = fs / n_fft
     native_df = fs / n

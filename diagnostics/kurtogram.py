@@ -39,6 +39,7 @@ from diagnostics.faults import (
     _check_tolerance,
     check_fault_frequencies,
     comb_reach_hz,
+    hann_inner,
     harmonic_evidence,
     harmonic_scores_rows,
 )
@@ -300,23 +301,6 @@ def _filter_bank(x, fs, n_levels, *, oversample: int = 1, keep=None):
         release_memory(n)
 
 
-#: SES windows up to this length are cached (a long record's, up to its length, are not kept).
-HANN_CACHE_MAX = 1 << 18
-
-
-def _hann_inner(m):
-    """``np.hanning(m + 2)[1:-1]`` (the SES window: no zero end points) and its sum, read-only
-    (cached up to :data:`HANN_CACHE_MAX` points)."""
-    return _hann_inner_cached(m) if m <= HANN_CACHE_MAX else _hann_inner_cached.__wrapped__(m)
-
-
-@functools.lru_cache(maxsize=64)
-def _hann_inner_cached(m):
-    win = np.hanning(m + 2)[1:-1]
-    win.setflags(write=False)
-    return win, win.sum()
-
-
 def _whole_rows(rows_out):
     """Join the blocks of one row of (level, lo, hi, kurtosis) that :func:`_filter_bank` split."""
     out = []
@@ -475,7 +459,7 @@ def _ses_rows(x, fs, n_levels, n_cols, need):
         e2 += env.imag**2
         del env
         e2 -= e2.mean(axis=-1, keepdims=True)
-        win, win_sum = _hann_inner(m2)
+        win, win_sum = hann_inner(m2)
         e2 *= win
         ses = ses_bins(e2, n_cols, x.size)
         ses *= 2.0 / win_sum
