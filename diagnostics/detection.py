@@ -344,34 +344,32 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     p_vc = max(p_vc, 1e-12 * power)
     max_cols = comb_columns(fs, n, fault_frequencies_hz, settings=s)
     los, his, sess = [], [], []
+
+    def reads(lo, hi):  # the bands the statistics read: above f_vc, wide enough for the combs
+        return (lo >= f_vc) & (hi - lo >= (n_h + 0.5) * f0s.min() / 0.9)
+
     if spectra is not None and spectra.serves(fs, n, n_levels, max_cols):
         # the bands band selection computed on this record (the same filter bank): their SES scaled
         # as below (the SES is linear in the squared envelope)
         for _level, lo, hi, _kurt, ses, m2 in spectra.rows:
-            rows = lo >= f_vc
-            if not rows.any() or hi[0] - lo[0] < (n_h + 0.5) * f0s.min() / 0.9:
+            rows = reads(lo, hi)
+            if not rows.any():
                 continue
             los.append(lo[rows])
             his.append(hi[rows])
             sess.append(ses[rows, :max_cols] * (0.5 * (2.0 * m2 / n) ** 2))
     else:
-        def keep(lo, hi):  # the bands read below: only they are computed
-            return (lo >= f_vc) & (hi - lo >= (n_h + 0.5) * f0s.min() / 0.9)
-
-        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2, keep=keep):
-            width = hi[0] - lo[0]
-            rows = lo >= f_vc
-            if not rows.any() or width < (n_h + 0.5) * f0s.min() / 0.9:
-                continue
+        # the filter bank computes only the bands read
+        for _level, lo, hi, env in _filter_bank(xc, fs, n_levels, oversample=2, keep=reads):
             m2 = env.shape[1]
-            e2 = env.real[rows] ** 2 + env.imag[rows] ** 2
+            e2 = env.real**2 + env.imag**2
             # the filter bank's envelope is ifft(band bins, 2m): the band's analytic signal is
             # z = env·2m·2/n and its power |z|²/2, so this scale makes mean(e2) the band power
             e2 *= 0.5 * (2.0 * m2 / n) ** 2
             e2 -= e2.mean(axis=-1, keepdims=True)
             win, win_sum = hann_inner(m2)  # np.hanning(m2 + 2)[1:-1] and its sum, cached
-            los.append(lo[rows])
-            his.append(hi[rows])
+            los.append(lo)
+            his.append(hi)
             e2 *= win
             sess.append(ses_bins(e2, max_cols, n) * (2.0 / win_sum))
     if not los:

@@ -189,31 +189,12 @@ class DiagnosisPipeline:
             raw_spectra = None  # held for the detection only
             release()
             stages["detection"] = det
-            impacting = [k for k in det.detected if k in _IMPACT_COMBS]
-            best = impacting[0] if impacting else None
-            rival = max([1.0] + [v for k, v in det.statistics.items() if k != best and k in _IMPACT_COMBS])
-            if (best is not None and fid.fault_type in det.detected and best != fid.fault_type
-                    and det.statistics[best] >= c.type_margin * rival):
-                # the calibrated test, searching every band of the raw record, passes the comb named
-                # and finds another one decisively stronger: the band chosen for all combs at once was
-                # not that comb's; it is identified again in a band chosen for it, on the record
-                # identified first and on the raw one the test read (pre-whitening also flattens a
-                # periodic fault's own lines). Only a record reported faulty anyway changes its type,
-                # so the false-alarm and miss rates stay those of the test and the identification.
-                for y in [stages["prewhitened"]] + ([sig] if stages["prewhitened"] is not sig else []):
-                    band_b, fid_b = identify(y, combs={best: ff[best]})
-                    if fid_b.fault_type == best:
-                        stages["prewhitened"] = y
-                        break
-                if fid_b.fault_type == best:
-                    notes_b = (f"{best.replace('_', ' ')} identified in a band chosen for its comb "
-                               f"({band_b.band_hz[0]:.0f}–{band_b.band_hz[1]:.0f} Hz): the detection test "
-                               f"finds it stronger ({det.statistics[best]:.2f}) than the "
-                               f"{fid.fault_type.replace('_', ' ')} named first "
-                               f"({det.statistics[fid.fault_type]:.2f})")
-                    band, fid = band_b, fid_b
-                    stages["band"], stages["fault"] = band, fid
-                    notes.append(notes_b)
+            first = stages["prewhitened"]
+            renamed = self._stronger_comb(det, fid, ff, identify, [first] if first is sig else [first, sig])
+            if renamed is not None:
+                band, fid, stages["prewhitened"], note = renamed
+                stages["band"], stages["fault"] = band, fid
+                notes.append(note)
             named = fid.fault_type if fid.fault_type != "none" else det.strongest
             detection = dict(fault_statistic=det.statistics[named], fault_p_value=det.p_values[named],
                              fault_threshold=1.0)
@@ -337,6 +318,34 @@ class DiagnosisPipeline:
                 and math.isfinite(w.t_ab_s) and imp.t_ab_s >= 2.0 * w.t_ab_s
                 and float(angle_to_width(iw.cage_speed_rad_s * imp.t_ab_s, g))
                 >= self.config.finite_ball.separable_width_m(g.ball_diameter_m / 2))
+
+    def _stronger_comb(self, det, fid, ff, identify, records):
+        """(band, identification, record identified, note) when the detection test passes the type
+        named and finds an impact comb decisively stronger (``config.type_margin``), identified again
+        in a band chosen for that comb alone; else None.
+
+        The test searches every band of the raw record; the identification's first band was chosen
+        for all combs at once and can favour the wrong one. The comb is tried on each of ``records``
+        in turn (the record identified first, then the raw one the test read: pre-whitening also
+        flattens a periodic fault's own lines). Only a record reported faulty anyway changes its
+        type, so the false-alarm and miss rates stay those of the test and the identification.
+        """
+        impacting = [k for k in det.detected if k in _IMPACT_COMBS]
+        if not impacting or fid.fault_type not in det.detected or impacting[0] == fid.fault_type:
+            return None
+        best = impacting[0]
+        rival = max([1.0] + [v for k, v in det.statistics.items() if k != best and k in _IMPACT_COMBS])
+        if det.statistics[best] < self.config.type_margin * rival:
+            return None
+        for y in records:
+            band, found = identify(y, combs={best: ff[best]})
+            if found.fault_type == best:
+                note = (f"{best.replace('_', ' ')} identified in a band chosen for its comb "
+                        f"({band.band_hz[0]:.0f}–{band.band_hz[1]:.0f} Hz): the detection test finds it "
+                        f"stronger ({det.statistics[best]:.2f}) than the {fid.fault_type.replace('_', ' ')} "
+                        f"named first ({det.statistics[fid.fault_type]:.2f})")
+                return band, found, y, note
+        return None
 
     @staticmethod
     def _clipping(vr, times_s, fs) -> tuple:

@@ -122,7 +122,8 @@ def estimate_width(
     boot = np.asarray(events.t_ab_bootstrap_s, float)
     a = 0.5 * (1 - level)
     q_lo, q_hi = np.quantile(boot, [a, 1 - a]) if boot.size >= 20 else (t_ab, t_ab)
-    lo, hi = t_ab - (_numeric.median(boot) - q_lo), t_ab + (q_hi - _numeric.median(boot))
+    mid = _numeric.median(boot)
+    lo, hi = t_ab - (mid - q_lo), t_ab + (q_hi - mid)
     z = float(_normal_quantile(0.5 + level / 2))
     floor = z * math.hypot(model_floor_samples, model_floor_relative * t_ab * fs) / fs
     ci = (t_ab - math.hypot(t_ab - lo, floor), t_ab + math.hypot(hi - t_ab, floor))
