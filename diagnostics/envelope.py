@@ -15,7 +15,7 @@ from diagnostics._checks import as_signal, check_fs
 from diagnostics.filters import bandpass
 from spall_core.errors import ParameterError
 
-__all__ = ["analytic_envelope", "squared_envelope", "squared_envelope_spectrum"]
+__all__ = ["analytic_envelope", "analytic_signal", "squared_envelope", "squared_envelope_spectrum"]
 
 
 def analytic_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
@@ -36,7 +36,7 @@ def analytic_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
     x = as_signal(x)
     if remove_mean:
         x = x - x.mean()
-    return np.abs(_analytic(x))
+    return np.abs(analytic_signal(x))
 
 
 def squared_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
@@ -44,23 +44,24 @@ def squared_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
     x = as_signal(x)
     if remove_mean:
         x = x - x.mean()
-    z = _analytic(x)
+    z = analytic_signal(x)
     return z.real**2 + z.imag**2
 
 
-def _analytic(x):
-    """``scipy.signal.hilbert(x)`` bit for bit for a real float64 record: hilbert's forward transform of
-    a real input is its real transform mirrored, and it zeroes the mirrored half, so the half is taken
-    from ``rfft`` (half the forward transform, without the array-API layer). Other input goes to
-    ``scipy.signal.hilbert``."""
-    if x.ndim != 1 or x.dtype != np.float64 or x.size < 1:
-        return sps.hilbert(x)
-    n = x.size
-    spec = np.zeros(n, dtype=complex)
-    spec[:n // 2 + 1] = _fft.rfft(x)
+def analytic_signal(x):
+    """``scipy.signal.hilbert(x, axis=-1)`` bit for bit for real float64 ``x`` (rows along the last
+    axis): hilbert's forward transform of a real input is its real transform mirrored, and it zeroes
+    the mirrored half, so the half is taken from ``rfft`` (half the forward transform, without the
+    array-API layer). Other input goes to ``scipy.signal.hilbert``."""
+    x = np.asarray(x)
+    if x.dtype != np.float64 or x.ndim < 1 or x.shape[-1] < 1:
+        return sps.hilbert(x, axis=-1)
+    n = x.shape[-1]
+    spec = np.zeros(x.shape, dtype=complex)
+    spec[..., :n // 2 + 1] = _fft.rfft(x, axis=-1)
     # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
-    spec[1:(n + 1) // 2] *= 2.0
-    return _fft.ifft(spec, overwrite_x=True)
+    spec[..., 1:(n + 1) // 2] *= 2.0
+    return _fft.ifft(spec, axis=-1, overwrite_x=True)
 
 
 def squared_envelope_spectrum(x, fs, *, band_hz=None, n_fft: int | None = None, order: int = 4):

@@ -12,7 +12,7 @@ import scipy.fft as sfft
 import scipy.signal as sps
 
 from diagnostics import _fft, _numeric
-from diagnostics.envelope import _analytic, analytic_envelope, squared_envelope
+from diagnostics.envelope import analytic_envelope, analytic_signal, squared_envelope
 from diagnostics.kurtogram import _comb_fits, _kurt
 
 
@@ -68,7 +68,7 @@ def test_analytic_signal_is_scipy_hilbert_bit_for_bit():
     rng = np.random.default_rng(3)
     for n in [1, 2, 3, 4, 5, 16, 201, 683, 1366, 8192, *rng.integers(6, 5000, size=20).tolist()]:
         x = rng.standard_normal(int(n))
-        assert np.array_equal(_analytic(x), sps.hilbert(x))
+        assert np.array_equal(analytic_signal(x), sps.hilbert(x))
         z = sps.hilbert(x - x.mean())
         assert np.array_equal(squared_envelope(x), z.real**2 + z.imag**2)
         assert np.array_equal(analytic_envelope(x), np.abs(z))

@@ -87,10 +87,10 @@ def test_windows_gathered_into_the_padded_block_are_the_plain_windows(lo, hi):
 def test_analytic_envelope_is_scipys_hilbert_magnitude_bit_for_bit(shape):
     from scipy import signal
 
-    from diagnostics.events.passages import analytic_envelope
+    from diagnostics.envelope import analytic_signal
 
     x = np.random.default_rng(shape[-1]).standard_normal(shape)
-    assert np.array_equal(analytic_envelope(x), np.abs(signal.hilbert(x, axis=-1)))
+    assert np.array_equal(np.abs(analytic_signal(x)), np.abs(signal.hilbert(x, axis=-1)))
 
 
 def _find_passages_loop(y, *, period_samples, passage_jitter=0.03):

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from diagnostics.events.passages import Passages, _change_point, _windows, analytic_envelope, average
+from diagnostics.envelope import analytic_signal
+from diagnostics.events.passages import Passages, _change_point, _windows, average
 from diagnostics.events.settings import EventSettings
 from diagnostics.events.timing import StepPulse, lowpass_step, step_pulse, timing_signal
 from diagnostics.filters import butter_sos, sosfiltfilt
@@ -91,7 +92,7 @@ def fit_two_events(y, passages: Passages, period, settings: EventSettings) -> Tw
     step = lowpass_step(settings)
     n = np.arange(passages.length, dtype=float)
     # B: the strongest pulse near the aligned exit
-    env = analytic_envelope(template)
+    env = np.abs(analytic_signal(template))
     half = EXIT_SEARCH_HALF
     b_c = float(np.argmax(env[pre - half:pre + half + 1]) + pre - half)
     exit_grid = np.arange(b_c - EXIT_GRID_HALF, b_c + EXIT_GRID_HALF + 0.01, EXIT_GRID_STEP)

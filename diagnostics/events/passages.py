@@ -19,6 +19,7 @@ from scipy import fft as sfft
 from scipy import signal
 
 from diagnostics import _fft, _numeric
+from diagnostics.envelope import analytic_signal
 from diagnostics.events.settings import EventSettings
 from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.errors import SignalError
@@ -461,27 +462,13 @@ def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
         windows = _padded_windows(padded, y.size, anchors - pre, length)[0]
         ref = windows.mean(axis=0)
         if it < N_ENVELOPE_PASSES:
-            env = analytic_envelope(windows)
-            lags = _xcorr_lags(env, analytic_envelope(ref), max_lag if it == 0 else FINE_LAG)
+            env = np.abs(analytic_signal(windows))
+            lags = _xcorr_lags(env, np.abs(analytic_signal(ref)), max_lag if it == 0 else FINE_LAG)
         else:
             # wide enough to undo a slip of one ringing cycle left by the envelope passes
             lags = _xcorr_lags(windows, ref, max(max_lag, CYCLE_LAG) if it < n_iter - 1 else FINE_LAG)
         anchors = anchors + lags
     return anchors
-
-
-def analytic_envelope(x):
-    """``np.abs(scipy.signal.hilbert(x, axis=-1))`` bit for bit, for real ``x``: hilbert's forward
-    transform of a real row is the real transform mirrored, and it then zeroes the mirrored half, so
-    the half is taken from ``rfft`` (half the transform, without the array-API layer; called ~10
-    times per record on the passage windows)."""
-    x = np.asarray(x, float)
-    n = x.shape[-1]
-    spec = np.zeros(x.shape, dtype=complex)
-    spec[..., :n // 2 + 1] = _fft.rfft(x, axis=-1)
-    # hilbert's h: 1 at 0 (and n/2 for even n), 2 below the Nyquist index, 0 above it (already)
-    spec[..., 1:(n + 1) // 2] *= 2.0
-    return np.abs(_fft.ifft(spec, axis=-1))
 
 
 def _change_point(y):
