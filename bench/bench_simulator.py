@@ -1,5 +1,6 @@
 """Benchmark of the simulator (issue 2): one rig record (8192 samples at 15,360 Hz = 0.533 s of output,
-~0.56 s of model time with settling and filter margins) at 16× and 32× the rig rate.
+~0.56 s of model time with settling and filter margins) at 16× and 32× the rig rate, with the default
+film onset of the contact law, and at 32× with the paper's dry law (``film_m=0``).
 
 Prints, per internal rate, the median wall time per record after compilation (the whole
 ``simulate_record`` call and the RK4 kernel alone), the real-time factor (record seconds per wall
@@ -62,12 +63,12 @@ def main(argv=None) -> int:
 
     print(f"simulator benchmark: one record of 8192 samples at 15360 Hz, {pin}, median of {args.repeat}")
     rows = []
-    for k in (16, 32):
-        simulate_record(2e-3, oversample=k)  # compile / load from cache, design the filter
+    for k, film in ((16, None), (32, None), (32, 0.0)):
+        simulate_record(2e-3, oversample=k, film_m=film)  # compile / load from cache, design the filter
         walls = []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            rec = simulate_record(2e-3, oversample=k)
+            rec = simulate_record(2e-3, oversample=k, film_m=film)
             walls.append(time.perf_counter() - t0)
         # the kernel alone: time the integrate() call inside simulate_record
         from simulator import _integrator
@@ -84,15 +85,17 @@ def main(argv=None) -> int:
         _integrator.integrate = timed
         try:
             for _ in range(args.repeat):
-                simulate_record(2e-3, oversample=k)
+                simulate_record(2e-3, oversample=k, film_m=film)
         finally:
             _integrator.integrate = original
         wall = statistics.median(walls)
         model_s = rec.model_time_of_first_sample_s + rec.duration_s  # ≈ integrated model time
-        rows.append((k, wall, statistics.median(kernel_times), rec.duration_s / wall, model_s, min(walls)))
-    for k, wall, kern, rtf, model_s, best in rows:
+        law = "film onset (default)" if film is None else "dry Hertz (--dry-contact)"
+        kern = statistics.median(kernel_times)
+        rows.append((k, wall, kern, rec.duration_s / wall, model_s, min(walls), law))
+    for k, wall, kern, rtf, model_s, best, law in rows:
         print(
-            f"  {k:2d}x = {k * 15360 / 1e3:7.2f} kHz: {wall * 1e3:6.1f} ms per record "
+            f"  {k:2d}x = {k * 15360 / 1e3:7.2f} kHz, {law}: {wall * 1e3:6.1f} ms per record "
             f"(fastest {best * 1e3:.1f}; "
             f"RK4 kernel {kern * 1e3:5.1f} ms; {model_s:.3f} s of model time), real-time factor {rtf:5.1f}x"
         )
@@ -103,7 +106,7 @@ def main(argv=None) -> int:
     _first_call(32, None)  # make sure the default cache is filled
     imp, call = _first_call(32, None)
     print(f"    cached:                        import {imp:.2f} s, first record {call:.2f} s")
-    target = next(w for k, w, *_ in rows if k == 32)
+    target = rows[1][1]  # 32x, the default law
     print(f"  target <= 0.12 s per record at 491.52 kHz: {'met' if target <= 0.12 else 'NOT met'}")
     return 0
 

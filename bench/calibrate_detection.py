@@ -17,7 +17,10 @@ kurtogram band above min_order·f, the slip window, the zero-padded grid):
   records with Z_vc set to 0 on those that fail S or Z_tot at α (the intersection–union test calls
   a healthy record faulty only when all three parts pass, so this is the threshold that calls a
   fraction α of them faulty); made non-decreasing in 1 − α (conservative where the conditioning
-  would make it dip).
+  would make it dip). They keep the paper's dry Hertz onset (``film_m=0``), as when the table was
+  made: its bursts at every load-zone entry make the healthy null harder (impulsive BPFO events
+  without a defect) than the film onset that ``simulate_record`` uses by default since 0.2.0, so the
+  thresholds also cover contacts whose onset is less smooth than the film model's.
 
 The real healthy recordings are NOT used here (they are the check: tests/test_detection_realdata.py).
 """
@@ -124,7 +127,7 @@ def _healthy_job(args):
     rng = np.random.default_rng(seed)
     kw = {k: v for k, v in cond.items() if k != "lines"}
     kw["oversample"] = max(2, math.ceil(1.05e5 / kw["fs"]))
-    rec = simulate_record(0.0, seed=int(rng.integers(2**31)), **kw)
+    rec = simulate_record(0.0, seed=int(rng.integers(2**31)), film_m=0.0, **kw)  # dry onset: docstring
     x = np.asarray(rec.signal, float)
     fr = kw["shaft_speed_hz"]
     if cond["lines"]:
@@ -217,7 +220,8 @@ def write_table(m_eff, q_tot, q_vc, path: Path, elapsed: float):
         f'    "settings": {s.to_dict()!r},',
         f'    "noise": "{N_NOISE} records each of {len(NOISE_CONDITIONS)} conditions (white, AR(2) resonance,'
         ' 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",',
-        f'    "healthy": "{N_HEALTHY} simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N,'
+        f'    "healthy": "{N_HEALTHY} simulated healthy bearings, dry Hertz onset (6307/6205/mfpt,'
+        ' 600-2400 rpm, 700-2000 N,'
         ' resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at'
         ' 12-25.6 kHz;'
         ' 30 % with'

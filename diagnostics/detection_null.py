@@ -14,7 +14,7 @@ PROVENANCE = {
     "seconds": 43,
     "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 6, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
-    "healthy": "1280 simulated healthy bearings (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
+    "healthy": "1280 simulated healthy bearings, dry Hertz onset (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
 }
 
 #: effective number of independent tests M of the band x frequency search, per fault type

@@ -10,10 +10,12 @@ acquisition
     Zero-phase anti-alias filter, decimation, additive noise.
 verify
     Kink detector on yb'' (finds A and B in the raw signal; Table 2 reproduction).
+contact
+    The ball–race contact law of both paths: Hertz (Eq. 8) with the EHL film's smooth onset, or dry.
 realistic, defect, ball, transfer
     The optional realistic path (``simulate_record(realism=Realism())``): finite ball in the spall
-    and its compiled kernel, the ball's radial inertia (exit impact), the lubricated (EHL-film)
-    contact onset, structural transfer path, speed fluctuation, per-passage event labels.
+    and its compiled kernel, the ball's radial inertia (exit impact), structural transfer path,
+    speed fluctuation, per-passage event labels.
 _integrator
     The compiled (numba, cached) split-step RK4.
 

@@ -20,19 +20,24 @@ import math
 import numba
 import numpy as np
 
+from simulator.contact import _FASTMATH, _race_forces
+
 __all__ = ["N_PARAMS", "integrate", "pack_parameters", "static_equilibrium"]
 
 #: Layout of the packed parameter vector ``p`` passed to the kernel.
-_P_NAMES = ("ms", "mp", "mr", "ks", "cs", "kp", "cp", "kr", "cr", "kb", "c", "cd", "fr", "w0", "a", "tm")
+_P_NAMES = (
+    "ms", "mp", "mr", "ks", "cs", "kp", "cp", "kr", "cr", "kb", "c", "cd", "fr", "w0", "a", "tm", "tw",
+)  # fmt: skip
 N_PARAMS = len(_P_NAMES)
 
-# LLVM may reassociate and fuse (vectorises the ball loop, ~1.5x faster); NaN/inf semantics are kept
-# so a diverging integration still shows up as non-finite output.
-_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
-def pack_parameters(params, *, cage_speed_rad_s: float, drift_a: float = 0.0, drift_tm_s: float = 0.0):
-    """Pack :class:`~simulator.params.ModelParameters` and the cage-angle law into the kernel vector.
+def pack_parameters(
+    params, *, cage_speed_rad_s: float, drift_a: float = 0.0, drift_tm_s: float = 0.0, film_m: float = 0.0
+):
+    """Pack :class:`~simulator.params.ModelParameters`, the cage-angle law and the contact film into the
+    kernel vector (``tw = film_m``, the width of :func:`simulator.contact.contact_force_n`'s onset; 0 =
+    the paper's dry Hertz law).
 
     The cage angle is ``θc(t) = w0·(t + a·((t − tm)² − tm²))`` (``a = 0``: constant speed), i.e. the
     cage speed ``w0·(1 + 2a·(t − tm))`` varies linearly and equals ``w0`` at ``t = tm``.
@@ -56,6 +61,7 @@ def pack_parameters(params, *, cage_speed_rad_s: float, drift_a: float = 0.0, dr
             cage_speed_rad_s,
             drift_a,
             drift_tm_s,
+            film_m,
         ],
         dtype=np.float64,
     )
@@ -67,8 +73,9 @@ def _cage_angle(t, w0, a, tm):
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
-def _deriv(y, cth, sth, ca, sa, beta, p, out):
-    """Right-hand side of Eq. 1 at one instant; ``cth, sth`` = cos/sin of the cage angle."""
+def _deriv(y, cth, sth, ca, sa, dep, p, out):
+    """Right-hand side of Eq. 1 at one instant; ``cth, sth`` = cos/sin of the cage angle, ``dep[j]`` =
+    βj·cd, the depth ball j sees."""
     ms = p[0]
     mp = p[1]
     mr = p[2]
@@ -78,22 +85,8 @@ def _deriv(y, cth, sth, ca, sa, beta, p, out):
     cp = p[6]
     kr = p[7]
     cr = p[8]
-    kb = p[9]
-    c = p[10]
-    cd = p[11]
     fr = p[12]
-    dx = y[0] - y[2]
-    dy = y[1] - y[3]
-    fx = 0.0
-    fy = 0.0
-    for j in range(ca.shape[0]):
-        cj = cth * ca[j] - sth * sa[j]
-        sj = sth * ca[j] + cth * sa[j]
-        d = dx * cj + dy * sj - c - beta[j] * cd
-        if d > 0.0:
-            f = kb * d * math.sqrt(d)
-            fx += f * cj
-            fy += f * sj
+    fx, fy = _race_forces(y[0] - y[2], y[1] - y[3], cth, sth, ca, sa, dep, p[10], p[9], p[16])
     out[0] = y[5]
     out[1] = y[6]
     out[2] = y[7]
@@ -144,6 +137,7 @@ def integrate(y0, p, h, n_steps, i_out0, n_out, ca0, sa0, beta0, ev_t, ev_ball, 
     ca = ca0.copy()
     sa = sa0.copy()
     beta = beta0.copy()
+    dep = beta * p[11]
     y = y0.copy()
     yt = np.empty(10)
     k1 = np.empty(10)
@@ -179,6 +173,7 @@ def integrate(y0, p, h, n_steps, i_out0, n_out, ca0, sa0, beta0, ev_t, ev_ball, 
                 j = ev_ball[ie]
                 if ev_kind[ie] == 0:
                     beta[j] = 1.0 - beta[j]
+                    dep[j] = beta[j] * p[11]
                 else:
                     ca[j] = ev_c[ie]
                     sa[j] = ev_s[ie]
@@ -199,7 +194,7 @@ def integrate(y0, p, h, n_steps, i_out0, n_out, ca0, sa0, beta0, ev_t, ev_ball, 
                 th = _cage_angle(tb, w0, a, tm)
                 c1 = math.cos(th)
                 s1 = math.sin(th)
-            _deriv(y, c0, s0, ca, sa, beta, p, k1)
+            _deriv(y, c0, s0, ca, sa, dep, p, k1)
             if first:
                 k = i - i_out0
                 if 0 <= k < n_out:
@@ -208,13 +203,13 @@ def integrate(y0, p, h, n_steps, i_out0, n_out, ca0, sa0, beta0, ev_t, ev_ball, 
                 first = False
             for q in range(10):
                 yt[q] = y[q] + 0.5 * hs * k1[q]
-            _deriv(yt, cm, sm, ca, sa, beta, p, k2)
+            _deriv(yt, cm, sm, ca, sa, dep, p, k2)
             for q in range(10):
                 yt[q] = y[q] + 0.5 * hs * k2[q]
-            _deriv(yt, cm, sm, ca, sa, beta, p, k3)
+            _deriv(yt, cm, sm, ca, sa, dep, p, k3)
             for q in range(10):
                 yt[q] = y[q] + hs * k3[q]
-            _deriv(yt, c1, s1, ca, sa, beta, p, k4)
+            _deriv(yt, c1, s1, ca, sa, dep, p, k4)
             for q in range(10):
                 y[q] += hs / 6.0 * (k1[q] + 2.0 * (k2[q] + k3[q]) + k4[q])
             c0 = c1
@@ -230,8 +225,8 @@ def static_equilibrium(
 ) -> np.ndarray:
     """Static equilibrium of the healthy bearing (all βj = 0) for the given ball angles.
 
-    ``film_m > 0``: with the film-regularised contact law of the realistic path
-    (:func:`simulator.defect.contact_force_n`), so its integration starts at rest too.
+    ``film_m > 0``: with the film-regularised contact law (:func:`simulator.contact.contact_force_n`,
+    the default of both paths), so the integration starts at rest; 0: the paper's dry law.
 
     With all velocities zero, Eq. 1 gives ``yb = yp``, ``kp·xp = fx``, ``kp·yp = fy``,
     ``ks·xs = −fx``, ``ks·ys = Fr − fy``; the remaining unknown is the relative displacement

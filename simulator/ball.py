@@ -33,7 +33,7 @@ the outward displacement of its centre along φj (same origin as the races' disp
 
 ``m ρj'' = Fi − Fo + m ωc² Dp/2``; the shaft feels −Fi, the outer race +Fo along φj. Outside the
 defect every ball stays massless (series stiffness kb, the paper's Eq. 8 with the realistic path's
-film-regularised onset, :func:`simulator.defect.contact_force_n`): its radial mode lies far above
+film-regularised onset, :func:`simulator.contact.contact_force_n`): its radial mode lies far above
 every band and only follows the slow load variation. The two contacts of a ball with its own DOF
 keep the dry Hertz law: the trailing edge strikes it at a closing speed ``u ≈ v·s/r`` of 0.02–0.1 m/s,
 two orders above a load-zone entry's approach speed (~0.3 mm/s at 900 rpm), so the film's spread of the
@@ -57,12 +57,12 @@ import math
 import numba
 import numpy as np
 
+from simulator.contact import _race_forces
 from simulator.defect import (
     _FASTMATH,
     _cage_angle,
     _depth_t,
     _fluctuation_tables,
-    _race_forces,
     _rotate,
 )
 
@@ -160,7 +160,7 @@ def _deriv(y, cth, sth, ca, sa, dep, idx, n_idx, prof, p, b, out):
     dx = y[0] - y[2]
     dy = y[1] - y[3]
     # the massless balls' forces, as in simulator.defect._deriv (the film-regularised onset)
-    fx, fy = _race_forces(dx, dy, cth, sth, ca, sa, dep, c, kb, p[16] if p.shape[0] > 16 else 0.0)
+    fx, fy = _race_forces(dx, dy, cth, sth, ca, sa, dep, c, kb, p[16])
     fsx = fx  # on the shaft (with a minus sign below)
     fsy = fy
     fpx = fx  # on the outer race

@@ -69,9 +69,10 @@ import math
 import numba
 import numpy as np
 
+from simulator.contact import _FASTMATH, _race_forces
+
 __all__ = [
     "N_GEO",
-    "contact_force_n",
     "depth_profile_m",
     "drop_angle_rad",
     "edge_drop_m",
@@ -80,7 +81,6 @@ __all__ = [
     "pack_geometry",
 ]
 
-_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 #: Layout of ``geo``: R, r, h, cos φd, sin φd, cos Δφd, sin Δφd, ball_path (1.0) / rectangle (0.0)
 N_GEO = 8
 
@@ -240,86 +240,6 @@ def _fill_depth(cth, sth, ca, sa, beta, g, dep):
             dep[j] = 0.0
 
 
-#: Beyond ±FILM_CUTOFF transition widths the regularised contact law is exactly Hertz (or zero):
-#: its deviation ``w·e^(−x)`` is below 1e-13 of the width there.
-FILM_CUTOFF = 30.0
-
-
-def contact_force_n(delta_m, *, kb_n_m1_5: float, film_m: float = 0.0):
-    """Ball contact force for the nominal approach ``δ`` (m): Hertz, with its onset spread over a film.
-
-    ``film_m = 0``: the paper's Eq. 8, ``kb·δ^1.5`` for ``δ > 0`` (dry Hertz). ``film_m = w > 0``
-    (the realistic path, :class:`simulator.realistic.Realism`): ``kb·δe^1.5`` with the softplus
-    ``δe = w·ln(1 + e^(δ/w))``, equal to Hertz within ``kb·δ^1.5·1.5·(w/δ)·e^(−δ/w)`` once ``δ ≫ w``
-    and smooth (every derivative continuous) through the onset.
-
-    Why: a dry Hertz onset ``F ∝ δ^1.5`` has an infinite curvature at ``δ = 0``; a ball entering the
-    load zone at the approach speed ``v`` then applies ``F ∝ (v t)^1.5``, whose spectrum
-    ``∝ ω^−2.5`` comes entirely from that singularity, i.e. from approaches below ``v/ω`` — 0.03 µm
-    at the shaft–contact mode (1.5 kHz) for a 6205 at 900 rpm. At such approaches a lubricated
-    rolling contact is not a dry Hertz contact: the elastohydrodynamic film (0.1–1 µm, Hamrock &
-    Dowson, Ball Bearing Lubrication, Wiley 1981) and the surface roughness (composite Rq ≈ 0.05
-    µm) carry the first load, so the load rises smoothly over an approach of the order of the film
-    thickness. Measured (6205 on the realistic path, 600–1800 rpm, 100–1000 N, 20 dB, 3 modes; the
-    detection of :mod:`diagnostics.detection`, statistics over their 1 % thresholds): with the dry
-    onset every simulated *healthy* bearing's load-zone entries make BPFO-periodic bursts in the
-    shaft–contact band (band kurtosis 2–12) that put ``Z_tot`` at 3–11× its threshold (the real
-    healthy recordings CWRU 97 and HIT-SM Normal ×3: 0.01–0.3×), so only the ``Z_vc`` part kept them
-    "none" — until, at 230–310 N, one ball leaves the load zone as the next enters (ψl → 60° for
-    9 balls, 5 µm clearance), the VC displacement lines vanish (Tomović, Appl. Sci. 10 (2020) 670)
-    and ``Z_vc`` reached 5–60×: 5 of the 30 healthy records of ``datasets/realistic_honesty.toml``
-    were called outer race. With ``w`` = the central film (:func:`simulator.realistic.film_thickness_m`,
-    0.18–0.38 µm there) ``Z_tot`` is 0.00–0.2× away from that window and ≤ 1.6× in it, ``Z_vc`` ≤ 0.06×,
-    and no healthy record is called (0 / 30 on that recipe, 0 / 100 on a fresh draw). The force
-    at the nominal onset is ``kb·(w ln 2)^1.5`` (0.6 N at ``w`` = 0.15 µm on Table 1's kb), far
-    below any loaded ball's share.
-    """
-    d = np.asarray(delta_m, dtype=float)
-    if film_m == 0.0:
-        pos = np.maximum(d, 0.0)
-        return kb_n_m1_5 * pos**1.5
-    de = film_m * np.logaddexp(0.0, d / film_m)
-    return kb_n_m1_5 * de**1.5
-
-
-@numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
-def _film_force(d, kb, tw):
-    """``kb·δe^1.5`` with ``δe = w·ln(1 + e^(δ/w))`` (:func:`contact_force_n`); ``d > −30 w``."""
-    if d > FILM_CUTOFF * tw:
-        return kb * d * math.sqrt(d)
-    de = tw * math.log1p(math.exp(d / tw))
-    return kb * de * math.sqrt(de)
-
-
-@numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
-def _race_forces(dx, dy, cth, sth, ca, sa, dep, c, kb, tw):
-    """Sum (x, y) of the massless balls' contact forces (Eq. 8) at the races' relative displacement
-    (dx, dy), ball j at cage angle (cth, sth)·(ca[j], sa[j]) over a depth ``dep[j]``: dry Hertz
-    (``tw = 0``, the paper's law) or with the onset spread over a film of width ``tw``
-    (:func:`contact_force_n`). Two loops, so the dry one stays vectorised."""
-    fx = 0.0
-    fy = 0.0
-    if tw == 0.0:
-        for j in range(ca.shape[0]):
-            cj = cth * ca[j] - sth * sa[j]
-            sj = sth * ca[j] + cth * sa[j]
-            d = dx * cj + dy * sj - c - dep[j]
-            if d > 0.0:
-                f = kb * d * math.sqrt(d)
-                fx += f * cj
-                fy += f * sj
-    else:
-        for j in range(ca.shape[0]):
-            cj = cth * ca[j] - sth * sa[j]
-            sj = sth * ca[j] + cth * sa[j]
-            d = dx * cj + dy * sj - c - dep[j]
-            if d > -FILM_CUTOFF * tw:
-                f = _film_force(d, kb, tw)
-                fx += f * cj
-                fy += f * sj
-    return fx, fy
-
-
 @numba.njit(cache=True, fastmath=_FASTMATH, inline="always")
 def _deriv(y, cth, sth, ca, sa, dep, p, out):
     """Eq. 1 with the depth of ball j given as ``dep[j]`` (the rectangle's βj·cd or u(ψj)).
@@ -342,7 +262,7 @@ def _deriv(y, cth, sth, ca, sa, dep, p, out):
     fr = p[12]
     dx = y[0] - y[2]
     dy = y[1] - y[3]
-    fx, fy = _race_forces(dx, dy, cth, sth, ca, sa, dep, c, kb, p[16] if p.shape[0] > 16 else 0.0)
+    fx, fy = _race_forces(dx, dy, cth, sth, ca, sa, dep, c, kb, p[16])
     out[0] = y[5]
     out[1] = y[6]
     out[2] = y[7]

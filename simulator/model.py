@@ -112,6 +112,8 @@ class SimulatedRecord:
     settle_s: float
     model_time_of_first_sample_s: float
     seed: object = None
+    #: width of the contact law's film onset (:func:`simulator.contact.contact_force_n`), m; 0 = dry
+    contact_film_m: float = 0.0
     #: labels of the realistic path (:mod:`simulator.realistic`), merged into the sidecar; None on
     #: the paper's path (whose sidecar is unchanged)
     extra_labels: dict | None = None
@@ -306,6 +308,7 @@ def simulate_record(
     settle_s=0.025,
     keep_outer_race=False,
     realism=None,
+    film_m=None,
 ) -> SimulatedRecord:
     """Simulate one record of the faulty bearing as the rig acquires it (Cui et al. 2016).
 
@@ -347,6 +350,13 @@ def simulate_record(
         None (default): the paper's model. Otherwise the realistic path: finite ball in the spall,
         structural transfer path, speed fluctuation, and the per-passage event labels
         (:mod:`simulator.realistic`).
+    film_m : float in [0, 5e-6] or None
+        Width over which each ball's Hertz onset (Eq. 8) is spread by the lubricant film
+        (:func:`simulator.contact.contact_force_n`), m. None (default): the central EHL film of
+        :func:`simulator.contact.film_thickness_m` at the record's speed and load (0.2–0.5 µm on the
+        rig); 0: the paper's dry Hertz law exactly, whose onset makes every load-zone entry of a
+        healthy bearing an impulsive BPFO event (called outer race at 400–700 N on the 6307). The
+        A–B timing of Table 2 is the same with either law (``tests/test_simulator_table2.py``).
 
     Returns
     -------
@@ -358,7 +368,7 @@ def simulate_record(
     >>> rec.fs_hz, rec.n_samples, round(rec.t_ab_s * 1e6, 1)      # doctest: +SKIP
     (15360.0, 8192, 941.3)
     """
-    from simulator import _integrator  # numba: compiled (or loaded from cache) on first use
+    from simulator import _integrator, contact  # numba: compiled (or loaded from cache) on first use
 
     geometry = get_bearing(bearing)
     params = ModelParameters() if params is None else params
@@ -392,6 +402,10 @@ def simulate_record(
     settle = _check_real("settle_s", settle_s, low=0.01, high=10.0)
     if snr_db is not None:
         snr_db = _check_real("snr_db", snr_db, low=-60.0, high=200.0)
+    if film_m is not None:
+        film_m = _check_real(
+            "film_m", film_m, low=0.0, high=5e-6, hint=" (m; 0 = dry Hertz, 0.3 µm = 3e-7)"
+        )
     fs_int = k * fs
     if not MIN_INTERNAL_RATE_HZ <= fs_int <= MAX_INTERNAL_RATE_HZ:
         need = math.ceil(MIN_INTERNAL_RATE_HZ / fs)
@@ -469,15 +483,11 @@ def simulate_record(
             ball=ev.ball[:0],
             offset=ev.offset[:0],
         )
-    film = 0.0
-    if realism is not None:
-        film = (
-            realistic.film_thickness_m(geometry, shaft, params.load_n)
-            if realism.film_m is None
-            else float(realism.film_m)
-        )
+    film = contact.film_thickness_m(geometry, shaft, params.load_n) if film_m is None else film_m
     y0 = _integrator.static_equilibrium(params, ev.angles0, film_m=film)
-    p = _integrator.pack_parameters(params, cage_speed_rad_s=wc, drift_a=law.a, drift_tm_s=law.tm)
+    p = _integrator.pack_parameters(
+        params, cage_speed_rad_s=wc, drift_a=law.a, drift_tm_s=law.tm, film_m=film
+    )
     logger.debug(
         "integrating %d RK4 steps at %.6g Hz (%d defect/slip events), record from t=%.4g s",
         n_steps,
@@ -503,7 +513,6 @@ def simulate_record(
             fs_int=fs_int,
             defect_angle=defect_angle if width > 0 else 0.0,
             t_rec0=t_rec0,
-            film_m=film,
         )
     else:
         ybdd, ypdd, _ = _integrator.integrate(
@@ -569,5 +578,6 @@ def simulate_record(
         settle_s=settle,
         model_time_of_first_sample_s=t_rec0,
         seed=seed,
+        contact_film_m=film,
         extra_labels=None if realism is None else real_labels(inside, entries, exits),
     )

@@ -8,15 +8,14 @@ The paper's model (Cui et al. 2016, Tables 2 and 3) stays the default of
 * the transfer path of :mod:`simulator.transfer` (``n_modes``): the measured signal is the outer-race
   acceleration yp'' through randomly drawn in-band modes and a sensor resonance, instead of the
   5-DOF unit resonator yb'';
-* a lubricated contact onset (``film_m``): every massless ball's Hertz law of Eq. 8 is spread over
-  the elastohydrodynamic film (:func:`simulator.defect.contact_force_n`, width
-  :func:`film_thickness_m` by default) instead of the dry ``δ^1.5`` onset, whose curvature
-  singularity made each load-zone entry of a *healthy* bearing an impulsive burst;
 * a slow random speed fluctuation (``speed_fluctuation``): the cage speed is
   ``ωc(t) = ωc·(1 + Σi εi cos(2π fi t + ψi))`` with 3 components, fi log-uniform in 0.2–2 Hz, ψi
   uniform, and the εi scaled so that the RMS of the relative speed deviation equals
   ``speed_fluctuation`` (on top of the linear ``speed_drift`` and the per-passage ``slip``). Every
   label time follows the actual speed (the entry/exit instants invert the cage angle exactly).
+
+Both paths share the contact law of :mod:`simulator.contact` (Hertz with the EHL film's smooth onset
+by default; ``simulate_record(..., film_m=0)`` for the paper's dry law).
 
 Event labels of every passage (seconds from the first output sample; ``null`` where absent):
 
@@ -96,49 +95,7 @@ import numpy as np
 
 from spall_core.errors import ParameterError
 
-__all__ = ["FluctuatingCageLaw", "Realism", "film_thickness_m", "passage_events", "realism_generator"]
-
-#: Lubricant of :func:`film_thickness_m`: a mineral oil of ISO VG 68 at 40 °C (68 mm²/s × 870 kg/m³).
-OIL_VISCOSITY_PA_S = 0.059
-#: Its pressure–viscosity coefficient α, 1/Pa (mineral oils: 1.5–3e-8; Hamrock & Dowson 1981).
-OIL_PRESSURE_VISCOSITY_PA = 2.2e-8
-#: Effective modulus of two steel bodies, E' = E/(1 − ν²) = 2.08e11 / 0.91 Pa (Hamrock's convention).
-STEEL_EFFECTIVE_MODULUS_PA = 2.28e11
-
-
-def film_thickness_m(
-    geometry,
-    shaft_speed_hz: float,
-    load_n: float,
-    *,
-    viscosity_pa_s: float = OIL_VISCOSITY_PA_S,
-    pressure_viscosity_pa: float = OIL_PRESSURE_VISCOSITY_PA,
-) -> float:
-    """Central EHL film thickness of the most loaded inner-race contact (Hamrock & Dowson), m.
-
-    ``h_c = 2.69·Rx·U^0.67·G^0.53·W^−0.067`` (Hamrock & Dowson, ASME J. Lubr. Technol. 99 (1977)
-    264–276; the ellipticity factor ``1 − 0.61 e^(−0.73 k)`` is 1 to 0.1 % for a deep-groove
-    contact, k ≈ 8–10), with ``Rx = (Db/2)(1 − γ)``, ``γ = Db cos α / Dp``, the entrainment speed
-    ``u = (Dp/4)(1 − γ²)·ωs`` (inner ring rotating), ``U = η0 u/(E' Rx)``, ``G = α E'`` and
-    ``W = Q/(E' Rx²)`` at Stribeck's largest ball load ``Q = 5 Fr/(nb cos α)``. The film is
-    nearly load-independent (``W^−0.067``) and grows with speed as ``u^0.67``: 0.17 / 0.22 / 0.36 µm
-    for the 6205 at 600 / 900 / 1800 rpm and 300 N with the default oil (ISO VG 68 at 40 °C).
-    It is the width over which :func:`simulator.defect.contact_force_n` spreads the Hertz onset
-    (the realistic path's default, :class:`Realism` ``film_m=None``).
-    """
-    db = geometry.ball_diameter_m
-    dp = geometry.pitch_diameter_m
-    cos_a = math.cos(geometry.contact_angle_rad)
-    gamma = db * cos_a / dp
-    rx = 0.5 * db * (1.0 - gamma)
-    u = 0.25 * dp * (1.0 - gamma**2) * 2.0 * math.pi * shaft_speed_hz
-    e = STEEL_EFFECTIVE_MODULUS_PA
-    q = 5.0 * load_n / (geometry.n_balls * cos_a)
-    big_u = viscosity_pa_s * u / (e * rx)
-    big_g = pressure_viscosity_pa * e
-    big_w = q / (e * rx * rx)
-    return 2.69 * rx * big_u**0.67 * big_g**0.53 * big_w ** (-0.067)
-
+__all__ = ["FluctuatingCageLaw", "Realism", "passage_events", "realism_generator"]
 
 @dataclass(frozen=True, kw_only=True)
 class Realism:
@@ -154,11 +111,6 @@ class Realism:
         re-load). Needs ``ball_path``.
     contact_damping : float in [0, 1)
         Damping ratio ζb of each ball contact's linearised oscillator (:mod:`simulator.ball`).
-    film_m : float in [0, 5e-6] or None
-        Width over which the massless balls' Hertz onset is spread
-        (:func:`simulator.defect.contact_force_n`), m. None (default): the central EHL film of
-        :func:`film_thickness_m` at the record's speed and load; 0: the dry Hertz law of Eq. 8 (the
-        realistic path before 2026-12-17, whose healthy bearings burst at every load-zone entry).
     n_modes : int in [0, 20] or None
         Number of in-band structural modes of the drawn transfer path; 0 = the sensor resonance
         alone on the outer race; None = no transfer path (the measured signal is yb'' as in the paper).
@@ -173,7 +125,6 @@ class Realism:
     ball_path: bool = True
     ball_inertia: bool = True
     contact_damping: float = 0.1
-    film_m: float | None = None
     n_modes: int | None = 3
     speed_fluctuation: float = 0.0
     fluctuation_band_hz: tuple[float, float] = (0.2, 2.0)
@@ -188,16 +139,6 @@ class Realism:
         zb = self.contact_damping
         if isinstance(zb, bool) or not isinstance(zb, int | float) or not (math.isfinite(zb) and 0 <= zb < 1):
             raise ParameterError(f"contact_damping={zb!r} must be in [0, 1) (a damping ratio; default 0.1)")
-        fm = self.film_m
-        if fm is not None and (
-            isinstance(fm, bool)
-            or not isinstance(fm, int | float)
-            or not (math.isfinite(fm) and 0 <= fm <= 5e-6)
-        ):
-            raise ParameterError(
-                f"film_m={fm!r} must be None (the EHL film of film_thickness_m) or in [0, 5e-6] m "
-                "(0 = dry Hertz; micrometres? 0.2 µm = 2e-7)"
-            )
         if self.n_modes is not None and (
             isinstance(self.n_modes, bool)
             or not isinstance(self.n_modes, int | np.integer)
@@ -226,7 +167,6 @@ class Realism:
             "ball_path": bool(self.ball_path),
             "ball_inertia": bool(self.ball_inertia),
             "contact_damping": float(self.contact_damping),
-            "film_m": None if self.film_m is None else float(self.film_m),
             "n_modes": None if self.n_modes is None else int(self.n_modes),
             "speed_fluctuation": float(self.speed_fluctuation),
             "fluctuation_band_hz": list(self.fluctuation_band_hz),
@@ -395,7 +335,6 @@ def integrate(
     fs_int,
     defect_angle,
     t_rec0,
-    film_m=0.0,
 ):
     """Run the realistic kernel; return the internal-rate signal, yp'' and a label builder.
 
@@ -419,8 +358,6 @@ def integrate(
     if path is not None:
         path._check_rate(fs_int)
     keep_all = path is not None
-    if film_m > 0:  # the kernels read the film width from p[16] (absent: dry Hertz)
-        p = np.append(p, film_m)
     inertia = realism.ball_inertia and defect_angle > 0
     max_cross = (64 if inertia else 8) * len(ev.t_entry) + 64
     args = (
@@ -496,7 +433,6 @@ def integrate(
                     for e, o, ph in law.fl
                 ],
             },
-            "contact_film_m": float(film_m),
             "static_approach_at_defect_m": float(delta0),
             "entry_onset_s": _json_times(entries_s[inside]),
             "contact_loss_s": _json_times(ev_info["contact_loss"][inside] - t_rec0),

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spall.recipe_parameters import _PARAM_ORDER, _REALISTIC_KEYS, PARAMETERS, _Param
+from spall.recipe_parameters import _LATER_KEYS, _PARAM_ORDER, PARAMETERS, _Param
 from spall_core.bearing import BearingGeometry, get_bearing, width_to_t_ab
 from spall_core.errors import InputFileError, ParameterError, RecipeError
 
@@ -239,7 +239,7 @@ class Recipe:
             "parameters": {
                 n: a.to_json()
                 for n, a in self.axes.items()
-                if not (n in _REALISTIC_KEYS and a.kind == "fixed" and a.values[0] == PARAMETERS[n].default)
+                if not (n in _LATER_KEYS and a.kind == "fixed" and a.values[0] == PARAMETERS[n].default)
             },
             "bearings": {k: g.to_dict() for k, g in sorted(self.bearings.items())},
         }
@@ -567,6 +567,7 @@ def simulate_kwargs(params: Mapping[str, object], *, seed: int, bearing=None) ->
         "cage_angle0_rad": math.radians(float(params["cage_angle0_deg"])),
         "seed": int(seed),
         "realism": _realism(params),
+        "film_m": 0.0 if int(params.get("dry_contact", 0)) else None,
     }
 
 
@@ -593,8 +594,10 @@ def simulate_kwargs_from_row(row: Mapping[str, str], *, dataset_dir=None) -> dic
     """
     params = {}
     for name, p in PARAMETERS.items():
-        if name in _REALISTIC_KEYS and name not in row:  # a manifest from before the realistic path
-            params[name] = p.default
+        if name in _LATER_KEYS and name not in row:  # a manifest from before these keys
+            # before dry_contact, the paper's path had the dry law (the realistic path the film)
+            old_dry = name == "dry_contact" and not int(row.get("realistic", 0))
+            params[name] = 1 if old_dry else p.default
             continue
         raw = row[name]
         params[name] = raw if p.kind == "bearing" else (int(raw) if p.kind == "int" else float(raw))

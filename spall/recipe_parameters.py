@@ -213,9 +213,19 @@ PARAMETERS: dict[str, _Param] = {
             high=0.1,
             description="realistic path only: RMS relative slow random speed fluctuation (0.2–2 Hz)",
         ),
+        _Param(
+            name="dry_contact",
+            kind="int",
+            units="1",
+            default=0,
+            low=0,
+            high=1,
+            description="1 = the paper's dry Hertz onset (Eq. 8); 0 = Hertz with the EHL film's smooth onset",
+        ),
     )
 }
-#: parameters added with the realistic path: left out of a recipe's fingerprint while fixed at their
-#: default, so the fingerprints (and resumable datasets) of the older recipes do not change
-_REALISTIC_KEYS = ("realistic", "ball_path", "ball_inertia", "n_modes", "speed_fluctuation")
+#: parameters added after the first recipes (the realistic path, the contact law): left out of a
+#: recipe's fingerprint while fixed at their default, so the fingerprints of the older recipes do not
+#: change (records of an older spall version are refused on resume by the version check instead)
+_LATER_KEYS = ("realistic", "ball_path", "ball_inertia", "n_modes", "speed_fluctuation", "dry_contact")
 _PARAM_ORDER = tuple(PARAMETERS)

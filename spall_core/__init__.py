@@ -11,6 +11,6 @@ Layers (enforced by ``tests/test_layers.py``; arrows point down only)::
     spall_core   errors, bearing geometry and kinematics, the version
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = ["__version__"]

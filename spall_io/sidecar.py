@@ -67,6 +67,8 @@ def sidecar_labels(rec) -> dict:
         "seed": _seed_to_json(rec.seed),
         "resonance_hz": rec.params.resonance_hz,
         "load_n": rec.params.load_n,
+        # the contact law's onset width (simulator.contact.contact_force_n): 0 = the paper's dry Hertz
+        "contact_film_m": getattr(rec, "contact_film_m", 0.0),
         "oversample": rec.oversample,
         "internal_rate_hz": rec.oversample * rec.fs_hz,
         "settle_s": rec.settle_s,

@@ -60,6 +60,20 @@ def test_flags_reach_the_model(tmp_path, capsys):
     assert labels["depth_m"] == pytest.approx(30e-6) and labels["bearing"]["name"] == "6205"
     assert labels["oversample"] == 8 and labels["snr_db"] is None and labels["internal_rate_hz"] == 160000.0
     assert labels["bpfo_hz"] == pytest.approx(3.5848 * 30.0, rel=1e-4)  # CWRU 6205 multiple
+    assert labels["contact_film_m"] > 0  # the EHL film's onset by default
+
+
+def test_dry_contact_flag_keeps_the_papers_law(tmp_path, capsys, expected):
+    out = tmp_path / "dry.npz"
+    assert main(["simulate", *ARGS, "--dry-contact", "--out", str(out)]) == 0
+    labels = json.loads((tmp_path / "dry.json").read_text())
+    assert labels["contact_film_m"] == 0.0
+    dry = simulate_record(2e-3, n_samples=1024, snr_db=10.0, slip=0.01, seed=3, film_m=0.0)
+    with np.load(out) as z:
+        np.testing.assert_array_equal(z["acceleration_m_s2"], dry.signal)
+        # the film moves the waveform a little (the static load sharing, the onsets), not the timing
+        assert not np.array_equal(z["acceleration_m_s2"], expected.signal)
+    np.testing.assert_array_equal(labels["entries_s"], expected.entries_s)
 
 
 def test_plot_and_force(tmp_path, capsys):

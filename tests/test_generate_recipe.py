@@ -113,6 +113,24 @@ def test_fingerprint_ignores_name_and_description_but_not_parameters_or_format()
     assert a.fingerprint() != recipe(dataset="master_seed = 8\nseeds_per_cell = 2\n").fingerprint()
 
 
+def test_dry_contact_key_reaches_the_simulator_and_old_manifests_keep_their_law():
+    from spall.recipe import simulate_kwargs, simulate_kwargs_from_row
+
+    film = expand_recipe(recipe())[0]
+    dry = expand_recipe(recipe("dry_contact = 1\n"))[0]
+    assert simulate_kwargs(film.params, seed=1)["film_m"] is None  # the EHL film's onset
+    assert simulate_kwargs(dry.params, seed=1)["film_m"] == 0.0
+    # the default is left out of the fingerprint, so the older recipes keep theirs
+    assert recipe().fingerprint() == recipe("dry_contact = 0\n").fingerprint()
+    assert recipe().fingerprint() != recipe("dry_contact = 1\n").fingerprint()
+    # a manifest row from before the key: the paper's path was dry then, the realistic path had the film
+    row = {k: str(v) for k, v in film.params.items() if k != "dry_contact"}
+    row["seed"] = "1"
+    assert simulate_kwargs_from_row(row)["film_m"] == 0.0
+    assert simulate_kwargs_from_row({**row, "realistic": "1"})["film_m"] is None
+    assert simulate_kwargs_from_row({**row, "dry_contact": "0"})["film_m"] is None
+
+
 def test_bearing_json_relative_to_the_recipe(tmp_path):
     (tmp_path / "b.json").write_text(
         '{"name": "mine", "n_balls": 9, "ball_diameter_mm": 7.94, "pitch_diameter_mm": 39.04}'

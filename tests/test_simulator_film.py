@@ -15,14 +15,16 @@ import pytest
 
 from simulator import simulate_record
 from simulator._integrator import static_equilibrium
-from simulator.defect import contact_force_n
+from simulator.contact import contact_force_n, film_thickness_m
 from simulator.params import ModelParameters
-from simulator.realistic import Realism, film_thickness_m
+from simulator.realistic import Realism
 from spall_core.bearing import get_bearing
 from spall_core.errors import ParameterError
+from spall_io.sidecar import sidecar_labels
 
 KB = ModelParameters().kb_n_m1_5
 G6205 = get_bearing("6205")
+G6307 = get_bearing("6307")
 
 
 def test_contact_force_is_hertz_without_film_and_far_from_the_onset():
@@ -82,14 +84,38 @@ def test_static_equilibrium_with_film_balances_the_load():
 def test_film_validation_and_label():
     for bad in (-1e-9, 6e-6, True, float("nan")):
         with pytest.raises(ParameterError, match="film_m"):
-            Realism(film_m=bad)
-    assert Realism().to_dict()["film_m"] is None
-    rec = simulate_record(0.0, bearing="6205", shaft_speed_hz=15.0, load_n=300.0, fs=25600.0,
-                          n_samples=1024, oversample=8, realism=Realism(n_modes=None))
-    assert rec.extra_labels["contact_film_m"] == pytest.approx(film_thickness_m(G6205, 15.0, 300.0))
-    rec0 = simulate_record(0.0, bearing="6205", shaft_speed_hz=15.0, load_n=300.0, fs=25600.0,
-                           n_samples=1024, oversample=8, realism=Realism(n_modes=None, film_m=0.0))
-    assert rec0.extra_labels["contact_film_m"] == 0.0
+            simulate_record(0.0, n_samples=64, film_m=bad)
+    kw = dict(bearing="6205", shaft_speed_hz=15.0, load_n=300.0, fs=25600.0, n_samples=1024, oversample=8)
+    rec = simulate_record(0.0, realism=Realism(n_modes=None), **kw)
+    assert rec.contact_film_m == pytest.approx(film_thickness_m(G6205, 15.0, 300.0))
+    assert sidecar_labels(rec)["contact_film_m"] == rec.contact_film_m
+    rec0 = simulate_record(0.0, realism=Realism(n_modes=None), film_m=0.0, **kw)
+    assert sidecar_labels(rec0)["contact_film_m"] == 0.0
+    # the paper's path: the same film by default (0.53 µm for the 6307 at 1500 rpm and 1 kN)
+    paper = simulate_record(0.0, n_samples=256)
+    assert paper.contact_film_m == pytest.approx(film_thickness_m(G6307, 25.0, 1000.0))
+    assert 0.4e-6 < paper.contact_film_m < 0.7e-6
+    assert simulate_record(0.0, n_samples=256, film_m=0.0).contact_film_m == 0.0
+
+
+@pytest.mark.parametrize("load", [450.0, 550.0])
+def test_healthy_bearing_on_the_paper_path_is_not_a_fault(load):
+    """The paper's path at the loads where 2ψl is near 3 ball spacings (the 6307, 1500 rpm, 20 dB).
+
+    Measured (seed 0): with the dry law the 450 N record read "outer race, width 2.03 mm (1.99–2.07)"
+    and the 550 N one "outer race, not separable"; with the film both are "no fault"
+    (``bench/bench_fault_type.py --healthy``: 87 / 600 → the figure in the README).
+    """
+    from diagnostics import diagnose
+
+    def run(film_m):
+        rec = simulate_record(0.0, load_n=load, snr_db=20.0, seed=0, film_m=film_m)
+        return diagnose(np.asarray(rec.signal), rec.fs_hz, shaft_speed_hz=25.0, bearing="6307")
+
+    wet = run(None)
+    assert wet.fault_type == "none" and wet.width_mm is None
+    dry = run(0.0)
+    assert dry.fault_type == "outer_race"
 
 
 @pytest.mark.parametrize("load", [150.0, 250.0, 280.0, 400.0])
@@ -111,6 +137,23 @@ def test_healthy_bearing_on_the_realistic_path_is_not_a_fault(load):
     assert wet.detected == ()
     assert wet.statistics["outer_race"] < 0.5
     if 240.0 <= load <= 300.0:  # the window the dry law could not pass
-        dry_rec = simulate_record(0.0, realism=Realism(n_modes=3, film_m=0.0), **kw)
+        dry_rec = simulate_record(0.0, realism=Realism(n_modes=3), film_m=0.0, **kw)
         dry = detect_fault(np.asarray(dry_rec.signal), 25600.0, fault_frequencies_hz=ff)
         assert "outer_race" in dry.detected
+
+
+def test_kernel_softplus_table_matches_the_exact_law():
+    # the kernels' tabulated softplus (simulator.contact._softplus_tail_table) against the numpy law
+    from simulator.contact import FILM_CUTOFF, _film_force
+
+    w = 0.5e-6
+    d = np.random.default_rng(1).uniform(-FILM_CUTOFF * w, 1.5 * FILM_CUTOFF * w, 20_000)
+    d = np.concatenate([d, [0.0, w, -w, FILM_CUTOFF * w * (1 - 1e-12)]])
+    kernel = np.array([_film_force(x, KB, w) for x in d])
+    exact = contact_force_n(d, kb_n_m1_5=KB, film_m=w)
+    assert np.max(np.abs(kernel - exact) / np.maximum(exact, KB * w**1.5)) < 1e-9
+    # continuous through the onset (the table matches g' = -1/2 at a = 0)
+    eps = 1e-6 * w
+    assert _film_force(eps, KB, w) - _film_force(-eps, KB, w) == pytest.approx(
+        contact_force_n(eps, kb_n_m1_5=KB, film_m=w) - contact_force_n(-eps, kb_n_m1_5=KB, film_m=w), rel=1e-6
+    )

@@ -84,14 +84,16 @@ def test_compiled_profile_equals_the_numpy_profile():
 
 
 # -- the kernel against the paper's kernel -----------------------------------------------------
-def test_rectangle_through_the_realistic_kernel_reproduces_the_paper_model():
-    base = simulate_record(2e-3, n_samples=2048, slip=0.01, seed=5)
+@pytest.mark.parametrize("film_m", [None, 0.0])
+def test_rectangle_through_the_realistic_kernel_reproduces_the_paper_model(film_m):
+    base = simulate_record(2e-3, n_samples=2048, slip=0.01, seed=5, film_m=film_m)
     rect = simulate_record(
         2e-3,
         n_samples=2048,
         slip=0.01,
         seed=5,
-        realism=Realism(ball_path=False, ball_inertia=False, n_modes=None, film_m=0.0),
+        film_m=film_m,
+        realism=Realism(ball_path=False, ball_inertia=False, n_modes=None),
     )
     np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
     np.testing.assert_array_equal(rect.entries_s, base.entries_s)
@@ -107,8 +109,7 @@ def test_varying_speed_rotation_path_reproduces_the_paper_kernel_with_drift():
     # realistic kernel rotates it by exact increments (its fast path for drift and fluctuation)
     kw = {"n_samples": 4096, "slip": 0.01, "speed_drift": 0.2, "seed": 2}
     base = simulate_record(2e-3, **kw)
-    dry = Realism(ball_path=False, ball_inertia=False, n_modes=None, film_m=0.0)  # the paper's Hertz law
-    rect = simulate_record(2e-3, **kw, realism=dry)
+    rect = simulate_record(2e-3, **kw, realism=Realism(ball_path=False, ball_inertia=False, n_modes=None))
     np.testing.assert_allclose(rect.signal, base.signal, rtol=0, atol=1e-9 * np.abs(base.signal).max())
 
 

@@ -47,9 +47,12 @@ def test_table2_theory_column_at_the_paper_speed(width_mm, theory_s, ab_paper_s,
     assert 100 * abs(ab_paper_s - theory_s) / theory_s == pytest.approx(ab_err_paper, rel=0.05, abs=0.01)
 
 
+@pytest.mark.parametrize("film_m", [None, 0.0], ids=["film", "dry"])  # the default law and Eq. 8
 @pytest.mark.parametrize(("width_mm", "theory_s", "ab_paper_s", "ab_err_paper"), TABLE2)
-def test_table2_ab_found_in_the_simulated_signal(width_mm, theory_s, ab_paper_s, ab_err_paper):
-    rec = simulate_record(width_mm * 1e-3, fs=FS_RAW, oversample=1, n_samples=round(0.018 * FS_RAW))
+def test_table2_ab_found_in_the_simulated_signal(width_mm, theory_s, ab_paper_s, ab_err_paper, film_m):
+    rec = simulate_record(
+        width_mm * 1e-3, fs=FS_RAW, oversample=1, n_samples=round(0.018 * FS_RAW), film_m=film_m
+    )
     truth = float(width_to_t_ab(width_mm * 1e-3, G, 25.0))  # Δφd/ωc, exact asin, 1500 rpm
     assert rec.t_ab_s == pytest.approx(truth, rel=1e-12)
     found = detect_passages(rec.clean_signal, FS_RAW)

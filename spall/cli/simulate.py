@@ -25,6 +25,8 @@ The model is integrated at OVERSAMPLE x FS (default 32 x 15,360 Hz = 491.52 kHz)
 (zero-phase, delay-compensated FIR) and decimated to FS. Note: the paper's 15 kHz resonator lies
 above the 7,680 Hz Nyquist of the rig rate, so the record shows the band-limited outer-race
 acceleration, not the resonator ringing; use --resonance-hz 3500 to put the resonance in band.
+Each ball's contact is Hertz (Eq. 8) with its onset spread over the lubricant's EHL film, so a
+healthy bearing's load-zone entries are smooth; --dry-contact keeps the paper's dry law.
 """
 
 EXAMPLES = """\
@@ -103,6 +105,13 @@ def add_parser(subparsers, *, name: str, help: str) -> argparse.ArgumentParser:
         default=32,
         metavar="K",
         help="internal rate = K × --fs, must reach 100 kHz (default 32; 1 = raw model output)",
+    )
+    p.add_argument(
+        "--dry-contact",
+        action="store_true",
+        help="the paper's dry Hertz law (Eq. 8) at every ball's onset, instead of Hertz with the EHL "
+        "film's smooth onset (default; same A-B timing, but the dry onset makes each load-zone entry "
+        "of a healthy bearing an impulsive BPFO event)",
     )
     g = p.add_argument_group("realistic path (issue 11; off by default: the paper's model)")
     g.add_argument(
@@ -254,6 +263,7 @@ def run(args) -> int:
         depth_m=args.depth_um / 1e6,
         seed=args.seed,
         realism=realism,
+        film_m=0.0 if args.dry_contact else None,
     )
     png_bytes = None
     if args.plot:  # render before writing anything, so a plotting failure leaves no partial output
