@@ -35,6 +35,7 @@ from spall.report_paper import (
     reproduce_table2,
 )
 from spall.report_render import Notice, Para, Table
+from spall_core import __version__
 from spall_core.errors import OutputError, SpallError
 
 __all__ = ["ensure_dataset", "recipe_info", "section_paper_figures", "section_table2", "section_table3"]
@@ -167,8 +168,10 @@ def section_paper_figures(folder: Path, records: dict, *, dpi: int) -> Section:
 def ensure_dataset(recipe, data_root: Path, *, workers: int | None):
     """The folder of ``recipe``'s dataset under ``data_root`` — generated, finished or reused.
 
-    ``data_root/<name>`` is used when it is new or holds the same recipe (then nothing is redone);
-    when it holds a different dataset, ``data_root/<name>-<fingerprint[:10]>`` instead.
+    ``data_root/<name>`` is used when it is new or holds the same recipe from this spall version
+    (then nothing is redone); when it holds another dataset, or one of another version (whose records
+    would differ: 0.2.0 changed the simulator's contact law), ``data_root/<name>-<fingerprint[:10]>-
+    <version>`` instead.
 
     Returns
     -------
@@ -180,7 +183,7 @@ def ensure_dataset(recipe, data_root: Path, *, workers: int | None):
     try:
         summary = generate_dataset(recipe, target, workers=workers)
     except OutputError as exc:
-        alt = Path(data_root) / f"{recipe.name}-{recipe.fingerprint()[:10]}"
+        alt = Path(data_root) / f"{recipe.name}-{recipe.fingerprint()[:10]}-{__version__}"
         logger.info("%s holds another dataset (%s); using %s", target, exc, alt)
         target = alt
         summary = generate_dataset(recipe, target, workers=workers)
