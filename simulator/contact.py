@@ -86,7 +86,7 @@ def contact_force_n(delta_m, *, kb_n_m1_5: float, film_m: float = 0.0):
     "none" — until, at 230–310 N, one ball leaves the load zone as the next enters (ψl → 60° for
     9 balls, 5 µm clearance), the VC displacement lines vanish (Tomović, Appl. Sci. 10 (2020) 670)
     and ``Z_vc`` reached 5–60×: 5 of the 30 healthy records of ``datasets/realistic_honesty.toml``
-    were called outer race. With ``w`` = the central film (:func:`simulator.realistic.film_thickness_m`,
+    were called outer race. With ``w`` = the central film (:func:`film_thickness_m`,
     0.18–0.38 µm there) ``Z_tot`` is 0.00–0.2× away from that window and ≤ 1.6× in it, ``Z_vc`` ≤ 0.06×,
     and no healthy record is called (0 / 30 on that recipe, 0 / 100 on a fresh draw). The force
     at the nominal onset is ``kb·(w ln 2)^1.5`` (0.6 N at ``w`` = 0.15 µm on Table 1's kb), far
@@ -170,7 +170,7 @@ def film_thickness_m(
     ``W = Q/(E' Rx²)`` at Stribeck's largest ball load ``Q = 5 Fr/(nb cos α)``. The film is
     nearly load-independent (``W^−0.067``) and grows with speed as ``u^0.67``: 0.17 / 0.22 / 0.36 µm
     for the 6205 at 600 / 900 / 1800 rpm and 300 N with the default oil (ISO VG 68 at 40 °C).
-    It is the width over which :func:`simulator.defect.contact_force_n` spreads the Hertz onset
+    It is the width over which :func:`contact_force_n` spreads the Hertz onset
     (the default of both paths, :func:`simulator.model.simulate_record` ``film_m=None``).
     """
     db = geometry.ball_diameter_m

@@ -27,17 +27,17 @@ FS = 15360.0
 
 
 @lru_cache(maxsize=8)
-def _sim(width_mm, snr_db=None, resonance_hz=None, rpm=1500.0, seed=1):
+def _sim(width_mm, snr_db=None, resonance_hz=None, rpm=1500.0, seed=1, film_m=None):
     from simulator import simulate_record
 
     return simulate_record(width_mm * 1e-3, shaft_speed_hz=rpm / 60, snr_db=snr_db, resonance_hz=resonance_hz,
-                           slip=0.01, seed=seed, oversample=16)
+                           slip=0.01, seed=seed, oversample=16, film_m=film_m)
 
 
-def _diag(*key, detection=None):
+def _diag(*key, detection=None, film_m=None):
     from diagnostics.pipeline import DiagnosisConfig
 
-    rec = _sim(*key)
+    rec = _sim(*key, film_m=film_m)
     config = DiagnosisConfig() if detection is None else DiagnosisConfig(detection=detection)
     return DiagnosisPipeline(config).run(rec.signal, rec.fs_hz, shaft_speed_hz=rec.shaft_speed_hz,
                                          bearing="6307", warn=False)
@@ -132,10 +132,14 @@ def test_spalls_are_detected_as_outer_race(key):
     assert d.stages.detection.is_detected("outer_race")
 
 
-def test_without_the_vc_part_the_simulated_healthy_bearing_is_called_faulty():
-    # what the Z_vc part is for: S and Z_tot alone call the simulator's healthy bearing outer race
-    # (its rollers drive the resonances with BPFO-periodic bursts, a fully modulated band)
-    assert _diag(0.0, 10.0, detection=DetectionSettings(vc_test=False)).fault_type == "outer_race"
+def test_without_the_vc_part_the_dry_contact_healthy_bearing_is_called_faulty():
+    # what the Z_vc part is for: S and Z_tot alone call a healthy bearing with the paper's dry Hertz
+    # onset outer race (each load-zone entry drives the resonances with a BPFO-periodic burst, a
+    # fully modulated band); the film onset (the simulator's default) has no such bursts
+    no_vc = DetectionSettings(vc_test=False)
+    assert _diag(0.0, 10.0, detection=no_vc, film_m=0.0).fault_type == "outer_race"
+    assert _diag(0.0, 10.0, detection=no_vc).fault_type == "none"
+    assert _diag(0.0, 10.0, film_m=0.0).fault_type == "none"
 
 
 def _lines(amps, f, n, fs, sigma, seed):

@@ -144,9 +144,12 @@ def test_no_step_fit_and_no_envelope_events_is_an_answer_not_a_crash(monkeypatch
         raise SignalError("no step fits")
 
     monkeypatch.setattr(pipeline, "locate_events", no_steps)
-    rec = _sim(0.0, 20.0, 0.01)
+    from simulator import simulate_record
+
+    rec = simulate_record(0.0, snr_db=20.0, slip=0.01, seed=0, film_m=0.0)
     # the detection's VC part would (rightly) call this healthy record "none" before the event
-    # stage: without it the record is called outer race and reaches the paths under test
+    # stage: without it the record — with the paper's dry Hertz onset, whose load-zone entries
+    # burst at BPFO — is called outer race and reaches the paths under test
     config = pipeline.DiagnosisConfig(detection=DetectionSettings(vc_test=False))
     d = DiagnosisPipeline(config).run(rec.signal, rec.fs_hz, shaft_speed_hz=25.0, bearing="6307", warn=False)
     imp = d.stages.impacts
