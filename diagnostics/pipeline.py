@@ -178,6 +178,9 @@ class DiagnosisPipeline:
                     and abs(fid_r.frequency_hz / fid_r.expected_frequency_hz - 1) <= c.raw_match_tolerance):
                 band, fid = band_r, fid_r
                 stages["prewhitened"] = sig
+        # the pre-whitened record lives on only as the record identified (a record's size: the event
+        # stage's memory peak of a long record is no place for one more)
+        del pw
         stages["band"] = band
         stages["fault"] = fid
         notes = list(vr.notes)

@@ -78,8 +78,7 @@ def test_windows_gathered_into_the_padded_block_are_the_plain_windows(lo, hi):
     ref = _plain_windows(y, starts, 97)
     got = passages._windows(y, starts, 97)
     assert np.array_equal(got, ref) and got.strides == ref.strides
-    padded = [passages._zero_pad(y, 97 + 2 * passages.WINDOW_PAD)]
-    assert np.array_equal(passages._padded_windows(padded, y.size, starts, 97)[0], ref)
+    assert np.array_equal(passages._padded_windows([y], y.size, starts, 97)[0], ref)
     assert np.array_equal(passages._windows(y, starts[:0], 97), ref[:0])
 
 

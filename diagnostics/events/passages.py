@@ -129,6 +129,7 @@ def fold_align_average(source, y, period, settings: EventSettings) -> Passages:
         )
     max_lag = int(max(MIN_ALIGN_LAG, math.ceil(settings.passage_jitter * period)))
     align_band = butter_sos(4, ALIGN_BAND, "bandpass")
+    # the band-passed copy lives only through the alignment (a record's size: 76 MiB at 10^7 samples)
     anchors = complete(_align(sosfiltfilt(align_band, source), anchors, pre, length, max_lag))
     if anchors.size < MIN_PASSAGES:
         raise SignalError(f"fewer than {MIN_PASSAGES} passages survive alignment; use a longer record")
@@ -157,21 +158,18 @@ def _windows(y, starts, length, pad=WINDOW_PAD):
 
 def _windows_of(ys, starts, length, pad=WINDOW_PAD):
     """:func:`_windows` of several records at the same starts (the shift phasors computed once)."""
-    span = length + 2 * pad
-    return _padded_windows([_zero_pad(y, span) for y in ys], ys[0].size, starts, length, pad)
+    return _padded_windows(ys, ys[0].size, starts, length, pad)
 
 
-def _zero_pad(y, span):
-    """``np.pad(y, (span, span))``: ``span`` zeros on each side (a fifth of np.pad's cost, paid ~14
-    times per record)."""
-    p = np.zeros(y.size + 2 * span, dtype=y.dtype)
-    p[span:span + y.size] = y
-    return p
+def _padded_windows(records, n, starts, length, pad=WINDOW_PAD):
+    """:func:`_windows_of` of ``records`` of ``n`` samples: each row's ``length + 2·pad`` samples
+    around its start, zero beyond the record's ends (:func:`_zero_padded_rows`), shifted by its
+    fractional start in the frequency domain.
 
-
-def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
-    """:func:`_windows_of` of records of ``n`` samples already zero-padded by :func:`_zero_pad` with
-    ``span = length + 2·pad`` (the alignment shifts one record five times: it is padded once)."""
+    The rows are gathered from the records themselves, not from zero-padded copies: a copy is a
+    record's size (76 MiB at 10^7 samples, two at once for the final windows) and the rows read the
+    same samples and zeros either way.
+    """
     starts = np.asarray(starts, float)
     i = np.floor(starts).astype(int)
     frac = starts - i
@@ -185,13 +183,13 @@ def _padded_windows(padded, n, starts, length, pad=WINDOW_PAD):
     step = max(1, WINDOW_BLOCK // n_bins)
     whole = 0 < starts.size <= step and not compact
     tables = n > TABLE_PHASORS_MIN_SAMPLES
-    out = [None if whole else np.empty((starts.size, length if compact else n_fft)) for _ in padded]
+    out = [None if whole else np.empty((starts.size, length if compact else n_fft)) for _ in records]
     for a in range(0, starts.size, step):
-        first = i[a:a + step] - pad + span  # each row's first sample in the padded record
+        first = i[a:a + step] - pad  # each row's first sample in the record (< 0: before its start)
         shift = (_shift_cached(frac.tobytes(), n_fft, tables) if whole
                  else _shift_phasors(frac[a:a + step], n_bins, n_fft, tables))
-        for k, p in enumerate(padded):
-            spec = _fft.rfft(_zero_padded_rows(p, first, span, n_fft), axis=1, overwrite_x=True)
+        for k, y in enumerate(records):
+            spec = _fft.rfft(_zero_padded_rows(y, first, span, n_fft), axis=1, overwrite_x=True)
             spec *= shift
             rows = _fft.irfft(spec, n_fft, axis=1, overwrite_x=True)
             if whole:  # one block: the inverse transforms are the output
@@ -218,16 +216,20 @@ def _shift_cached(frac_bytes: bytes, n_fft: int, tables: bool) -> np.ndarray:
     return shift
 
 
-def _zero_padded_rows(p, first, span, n_fft):
-    """Rows ``p[f : f + span]`` (indices clipped to ``p``) followed by zeros to ``n_fft`` samples: what
-    ``rfft(rows, n_fft)`` zero-pads itself, gathered straight into the padded block (the transform of
-    the same numbers, at half the cost of rfft's own padding copy)."""
-    out = np.zeros((first.size, n_fft), dtype=p.dtype)
-    if first.size and first.min() >= 0 and first.max() <= p.size - span:
-        out[:, :span] = _window_view(p, span)[first]
-    else:  # rows reaching past the padding (not made by the stage itself): the clipped gather
+def _zero_padded_rows(y, first, span, n_fft):
+    """Rows ``y[f : f + span]`` (samples before 0 and from ``y.size`` on read as zeros) followed by
+    zeros to ``n_fft`` samples: what ``rfft(rows, n_fft)`` zero-pads itself, gathered straight into
+    the padded block (the transform of the same numbers, at half the cost of rfft's own padding
+    copy)."""
+    out = np.zeros((first.size, n_fft), dtype=y.dtype)
+    if not first.size:
+        return out
+    if first.min() >= 0 and first.max() <= y.size - span:
+        out[:, :span] = _window_view(y, span)[first]
+    else:  # rows reaching past an end of the record: gathered where they overlap it, zeros elsewhere
         idx = first[:, None] + np.arange(span)[None, :]
-        out[:, :span] = p[np.clip(idx, 0, p.size - 1)]
+        inside = (idx >= 0) & (idx < y.size)
+        out[:, :span][inside] = y[idx[inside]]
     return out
 
 
@@ -270,13 +272,20 @@ def _table_phasors(frac, n_bins, n_fft):
 #: Multiply-adds of one block of :func:`_xcorr_lags`'s product (OpenBLAS runs products up to 2^18 on
 #: one thread).
 XCORR_BLOCK = 1 << 18
+#: Window samples :func:`_xcorr_lags` transforms at once (the envelope passes): the analytic signals
+#: of all ~50,000 passages of a 10^7-sample record were 3 record sizes of temporaries (~230 MiB).
+XCORR_TRANSFORM_BLOCK = 1 << 19
 
 
-def _xcorr_lags(windows, ref, max_lag):
-    """Sub-sample lag of each row of ``windows`` maximising its cross-correlation with ``ref``."""
-    w = windows - windows.mean(axis=1, keepdims=True)
+def _xcorr_lags(windows, ref, max_lag, transform=None):
+    """Sub-sample lag of each row of ``windows`` maximising its cross-correlation with ``ref``.
+
+    ``transform`` (e.g. the rows' envelopes), when given, is applied to blocks of rows of
+    ``windows`` before they are correlated: each row is transformed alone, so the blocks give the
+    numbers of one transform of all rows, without holding it.
+    """
     r = ref - ref.mean()
-    size = w.shape[1]
+    size = windows.shape[1]
     # only lags -max_lag..max_lag are read: c[lag] = Σ_t w[t + lag]·r[t] directly, one product of the
     # windows with the 2·max_lag + 1 shifted copies of the reference (the whole correlation by FFT
     # was ~10 × the work; the same sums, rounded differently)
@@ -284,10 +293,22 @@ def _xcorr_lags(windows, ref, max_lag):
     r_pad[max_lag:max_lag + size] = r
     shifted = np.ascontiguousarray(_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
     # in blocks of windows small enough for BLAS to compute each product on the calling thread: its
-    # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time)
+    # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time);
+    # each block is centred on its own (the rows' means are row by row either way)
     step = max(1, XCORR_BLOCK // (size * shifted.shape[1]))
-    c = np.concatenate([w[a:a + step] @ shifted for a in range(0, max(w.shape[0], 1), step)])
-    return peak_lags(c, max_lag)
+    outer = step * max(1, XCORR_TRANSFORM_BLOCK // (step * max(size, 1)))  # whole product blocks
+    parts = []
+    for b in range(0, max(windows.shape[0], 1), outer):
+        block = windows[b:b + outer] if transform is None else transform(windows[b:b + outer])
+        for a in range(0, max(block.shape[0], 1), step):
+            w = block[a:a + step]
+            parts.append((w - w.mean(axis=1, keepdims=True)) @ shifted)
+    return peak_lags(np.concatenate(parts), max_lag)
+
+
+def _envelopes(rows):
+    """The analytic envelope of each row (:func:`diagnostics.envelope.analytic_signal`)."""
+    return np.abs(analytic_signal(rows))
 
 
 def peak_lags(c, first_lag=0):
@@ -457,13 +478,12 @@ def _align(y, anchors, pre, length, max_lag, n_iter=N_ALIGN_PASSES):
     T_AB.
     """
     anchors = np.asarray(anchors, float)
-    padded = [_zero_pad(y, length + 2 * WINDOW_PAD)]
     for it in range(n_iter):
-        windows = _padded_windows(padded, y.size, anchors - pre, length)[0]
+        windows = _windows(y, anchors - pre, length)
         ref = windows.mean(axis=0)
         if it < N_ENVELOPE_PASSES:
-            env = np.abs(analytic_signal(windows))
-            lags = _xcorr_lags(env, np.abs(analytic_signal(ref)), max_lag if it == 0 else FINE_LAG)
+            lags = _xcorr_lags(windows, _envelopes(ref), max_lag if it == 0 else FINE_LAG,
+                               transform=_envelopes)
         else:
             # wide enough to undo a slip of one ringing cycle left by the envelope passes
             lags = _xcorr_lags(windows, ref, max(max_lag, CYCLE_LAG) if it < n_iter - 1 else FINE_LAG)

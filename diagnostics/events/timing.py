@@ -74,13 +74,18 @@ def timing_signal(x, fs, *, settings: EventSettings | None = None, spectrum: np.
     check_fs(fs)
     pad = PAD_SAMPLES
     n_fft = _padded_length(x.size)
+    response = _response(n_fft, tuple(settings.highpass_fractions), tuple(settings.lowpass_fractions))
     if spectrum is None:
-        spectrum = padded_spectrum(x)
+        # the record's own transform, filtered in place (one spectrum of the record's size fewer
+        # at once: the same products)
+        spec = padded_spectrum(x)
+        spec *= response
     elif spectrum.shape != (n_fft // 2 + 1,):
         raise ParameterError(f"spectrum of shape {spectrum.shape} is not the padded_spectrum of a "
                              f"{x.size}-sample record ({n_fft // 2 + 1} bins)")
-    spec = spectrum * _response_cached(n_fft, tuple(settings.highpass_fractions),
-                                       tuple(settings.lowpass_fractions))
+    else:
+        spec = spectrum * response
+    del response
     return _fft.irfft(spec, n_fft)[pad:pad + x.size]
 
 
@@ -93,8 +98,21 @@ def padded_spectrum(x) -> np.ndarray:
     :data:`PAD_SAMPLES` zeros on each side, to a fast length."""
     x = as_signal(x)
     y = np.zeros(_padded_length(x.size))
-    y[PAD_SAMPLES:PAD_SAMPLES + x.size] = x - x.mean()
+    # the mean removed in place (``x - x.mean()`` was one more record-sized temporary)
+    np.subtract(x, x.mean(), out=y[PAD_SAMPLES:PAD_SAMPLES + x.size])
     return _fft.rfft(y)
+
+
+#: Transform lengths up to this many points keep their timing-filter response cached (a longer
+#: one's response is half a record's size and is recomputed: ~0.1 s at 10^7 samples, beside a
+#: diagnosis of a minute or more, instead of 40 MB per band held for the life of the process).
+RESPONSE_CACHE_MAX = 1 << 20
+
+
+def _response(n_fft: int, hp: tuple, lp: tuple) -> np.ndarray:
+    """:func:`timing_filter_response` on the rfft grid of ``n_fft`` points (read-only; cached up to
+    :data:`RESPONSE_CACHE_MAX` points)."""
+    return (_response_cached if n_fft <= RESPONSE_CACHE_MAX else _response_cached.__wrapped__)(n_fft, hp, lp)
 
 
 @functools.lru_cache(maxsize=16)
