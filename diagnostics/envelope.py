@@ -45,7 +45,10 @@ def squared_envelope(x, *, remove_mean: bool = True) -> np.ndarray:
     if remove_mean:
         x = x - x.mean()
     z = analytic_signal(x)
-    return z.real**2 + z.imag**2
+    del x
+    e2 = z.real**2
+    e2 += z.imag**2  # the sum in place: one record-sized temporary fewer, the same numbers
+    return e2
 
 
 def analytic_signal(x):

@@ -740,6 +740,7 @@ def identify_fault(
         x = bandpass(x, fs, band_hz=band_hz)
     n = x.size
     e2 = squared_envelope(x)
+    del x  # the band-passed copy (a record's size) is done with before the padded transform's peak
     release_memory(n)
     e2 -= e2.mean()
     win, win_sum = hann_inner(n)

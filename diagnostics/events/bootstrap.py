@@ -52,9 +52,16 @@ def inlier_fit(fit: TwoEventFit, influence: Influence, settings: EventSettings) 
     return Bootstrap(t_a=t_a, t_b=t_b, inliers=inliers, t_ab=np.empty(0), notes=notes)
 
 
-def resample(fit: TwoEventFit, inlier: Bootstrap, settings: EventSettings) -> Bootstrap:
-    """The second half of :func:`bootstrap_t_ab`: T_AB of the re-averaged inlier templates."""
+def resample(fit: TwoEventFit, inlier: Bootstrap, settings: EventSettings, *,
+             segments: np.ndarray | None = None) -> Bootstrap:
+    """The second half of :func:`bootstrap_t_ab`: T_AB of the re-averaged inlier templates.
+
+    ``segments``: the passages' samples in the fit window (``fit.windows[:, w_lo:w_hi]``), when
+    ``fit`` no longer holds its windows (:func:`~diagnostics.events.step_template.fit_reading`).
+    """
     nn, seg_windows = _fit_window(fit)
+    if segments is not None:
+        seg_windows = segments
     boot = _bootstrap_t_ab(seg_windows[inlier.inliers], nn, fit.pulse, inlier.t_a, inlier.t_b,
                            n_boot=settings.n_bootstrap, rng=settings.seed)
     return dataclasses.replace(inlier, t_ab=boot)

@@ -71,6 +71,8 @@ def locate_events(x, fs, *, fault_frequency_hz: float,
 def _readings(raw, fs, period, settings):
     """The reading kept for a unit-peak record: as recorded and/or with its resonance inverted.
 
+    ``raw`` is the stage's own copy of the record: a resonance's inversion is written over it.
+
     Each reading is fitted (``fit_reading``) and only the one kept is finished (``finish``: its
     bootstrap, period and other pulse groups, which the other one's comparison does not read).
     """
@@ -103,9 +105,12 @@ def _with_inversion(raw, fs, period, settings, plain, peak, estimate):
         # more precisely than from the spectrum's half-power width
         nu0, q = resonance_from_template(plain.template_raw, plain.template_t_b_samples, nu0, q)
     note = f"in-band resonance at {nu0 * fs:.0f} Hz (Q ≈ {q:.0f}) inverted before timing"
+    # the inverted record is written over the stage's own unit-peak copy, which nothing reads
+    # again (the plain reading and the peak search are done with it): one record's size less
+    # while the inverted reading is fitted
+    raw[...] = invert_resonance(raw, nu0, q)
     try:
-        inverted = estimate(invert_resonance(raw, nu0, q), fs, period, settings,
-                            {"frequency_hz": nu0 * fs, "q": q}, [note])
+        inverted = estimate(raw, fs, period, settings, {"frequency_hz": nu0 * fs, "q": q}, [note])
     except SignalError:
         if plain is None:
             raise

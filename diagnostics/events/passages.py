@@ -102,7 +102,8 @@ def average(windows):
     template = windows.mean(axis=0)
     n_pass = windows.shape[0]
     scatter = windows - template
-    noise_rms = float(np.sqrt(np.mean(scatter**2) * n_pass / max(n_pass - 1, 1)) / math.sqrt(n_pass))
+    np.square(scatter, out=scatter)  # in place: the passage matrix's size once, not twice
+    noise_rms = float(np.sqrt(np.mean(scatter) * n_pass / max(n_pass - 1, 1)) / math.sqrt(n_pass))
     return template, noise_rms
 
 

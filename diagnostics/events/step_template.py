@@ -57,6 +57,8 @@ class Reading:
     influence: Influence
     inlier: Bootstrap
     fit_residual: float
+    #: the passages' samples in the fit window (``fit.windows[:, w_lo:w_hi]``; ``fit`` holds no windows)
+    segments: np.ndarray
 
     @property
     def template_raw(self) -> np.ndarray:
@@ -84,18 +86,25 @@ def fit_reading(source, fs, period, settings: EventSettings, resonance: dict | N
     spectrum = padded_spectrum(source) if source.size <= SHARED_SPECTRUM_MAX_SAMPLES else None
     y = timing_signal(source, fs, settings=settings, spectrum=spectrum)
     passages = fold_align_average(source, y, period, settings)
+    # the record's windows are read only for their average (template_raw): released before the
+    # refining pass and the influence add their own passage matrices
+    passages = dataclasses.replace(passages, raw_windows=_NO_WINDOWS)
     fit = refine_fit(source, fs, passages, fit_two_events(y, passages, period, settings), settings,
                      spectrum=spectrum)
     del spectrum
     influence = passage_influence(fit)
     inlier = inlier_fit(fit, influence, settings)
-    # the reading keeps its passages' anchors and averages, not their windows (the fit holds the
-    # ones the bootstrap resamples): two readings are alive while one is chosen, and at 10^7
-    # samples each passage matrix is ~130 MB
+    # the reading keeps its passages' anchors and averages, not their windows, and of the fit's
+    # windows only the fit window's samples, which the bootstrap resamples: two readings are alive
+    # while one is chosen, and at 10^7 samples each passage matrix is a record's size (76 MiB)
     kept = dataclasses.replace(passages, windows=_NO_WINDOWS, raw_windows=_NO_WINDOWS)
+    w_lo, w_hi = fit.window
+    segments = np.ascontiguousarray(fit.windows[:, w_lo:w_hi])
+    residual = fit_residual(fit)
+    fit = dataclasses.replace(fit, windows=_NO_WINDOWS)
     return Reading(fs=fs, period=period, settings=settings, resonance=resonance,
                    notes=(*notes, *fit.notes, *inlier.notes), passages=kept, fit=fit,
-                   influence=influence, inlier=inlier, fit_residual=fit_residual(fit))
+                   influence=influence, inlier=inlier, fit_residual=residual, segments=segments)
 
 
 _NO_WINDOWS = np.empty((0, 0))
@@ -107,7 +116,7 @@ def finish(reading: Reading) -> EventAnalysis:
     fs, period, settings = reading.fs, reading.period, reading.settings
     passages, fit, influence = reading.passages, reading.fit, reading.influence
     notes = list(reading.notes)
-    boot = resample(fit, reading.inlier, settings)
+    boot = resample(fit, reading.inlier, settings, segments=reading.segments)
     anchors, pre = passages.anchors, passages.pre
     start = anchors - pre
     k_index = np.rint((anchors - anchors[0]) / period).astype(int)
