@@ -294,16 +294,16 @@ def _xcorr_lags(windows, ref, max_lag, transform=None):
     r_pad[max_lag:max_lag + size] = r
     shifted = np.ascontiguousarray(_window_view(r_pad, size)[::-1]).T  # column j: lag j - max_lag
     # in blocks of windows small enough for BLAS to compute each product on the calling thread: its
-    # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time);
-    # each block is centred on its own (the rows' means are row by row either way)
+    # worker threads cost far more than they gain on a loaded machine (3-10 x the single-thread time).
+    # The rows are transformed and centred in outer blocks of whole product blocks (row by row, the
+    # numbers of the whole matrix at once; a record up to ~2^19 samples has one outer block)
     step = max(1, XCORR_BLOCK // (size * shifted.shape[1]))
-    outer = step * max(1, XCORR_TRANSFORM_BLOCK // (step * max(size, 1)))  # whole product blocks
+    outer = step * max(1, XCORR_TRANSFORM_BLOCK // (step * max(size, 1)))
     parts = []
     for b in range(0, max(windows.shape[0], 1), outer):
-        block = windows[b:b + outer] if transform is None else transform(windows[b:b + outer])
-        for a in range(0, max(block.shape[0], 1), step):
-            w = block[a:a + step]
-            parts.append((w - w.mean(axis=1, keepdims=True)) @ shifted)
+        w = windows[b:b + outer] if transform is None else transform(windows[b:b + outer])
+        w = w - w.mean(axis=1, keepdims=True)
+        parts += [w[a:a + step] @ shifted for a in range(0, max(w.shape[0], 1), step)]
     return peak_lags(np.concatenate(parts), max_lag)
 
 
