@@ -21,11 +21,14 @@ def _ringing(n, fs, f_hz, zeta, rng):
 
 
 def passages_record(*, fs=51200.0, f_fault=50.0, t_ab_s=2e-3, n_periods=120, entry=True, jitter=0.01,
-                    snr_db=10.0, seed=0):
+                    snr_db=10.0, seed=0, swell=0.0):
     """Noise plus, every fault period, an entry burst building up over 0.4 ms and an exit impact.
 
     The exit is an abrupt ringing of two structural modes (6 and 11 kHz); the entry group rises
     exponentially from its onset to a peak 0.4 ms later and decays; periods jitter by ``jitter``.
+    ``swell`` > 0 adds, at the exit and at the entry, a lightly damped 1.5 kHz mode (ζ = 0.01): at
+    the exit it is driven by a re-loading force that rises over 1 ms, so its envelope keeps growing
+    for milliseconds after the strike (what a low structural mode does on a real machine).
     """
     rng = np.random.default_rng(seed)
     period = 1.0 / f_fault
@@ -34,6 +37,9 @@ def passages_record(*, fs=51200.0, f_fault=50.0, t_ab_s=2e-3, n_periods=120, ent
     t_exit = []
     t = 0.3 * period
     m = int(3e-3 * fs)
+    k = np.arange(m)
+    low = _ringing(m, fs, 1500, 0.01, rng) if swell else None  # (the default records' draws unchanged)
+    reload_rate = np.diff(np.r_[0.0, np.clip(k / (1e-3 * fs), 0.0, 1.0)]) * fs * 1e-3
     while t + period < n / fs:
         t += period * (1 + jitter * rng.standard_normal())
         i_exit = round(t * fs)
@@ -42,13 +48,17 @@ def passages_record(*, fs=51200.0, f_fault=50.0, t_ab_s=2e-3, n_periods=120, ent
         t_exit.append(t)
         ring = _ringing(m, fs, 6000, 0.03, rng) + 0.7 * _ringing(m, fs, 11000, 0.02, rng)
         x[i_exit: i_exit + m] += ring
+        if swell:
+            x[i_exit: i_exit + m] += swell * np.convolve(reload_rate, low)[:m]
         if entry:
             i_on = i_exit - round(t_ab_s * fs)
-            k = np.arange(m)
             t_k = k / fs - 0.4e-3          # the entry group peaks 0.4 ms after its onset
             grow = np.minimum(np.exp(t_k / 0.08e-3), 1.0) * np.exp(-np.maximum(t_k, 0) / 0.3e-3)
             burst = rng.standard_normal(m) * grow * 0.3
-            x[i_on: i_on + m] += np.convolve(burst, _ringing(64, fs, 8000, 0.05, rng), "same")
+            response = _ringing(64, fs, 8000, 0.05, rng)
+            if swell:
+                response = response + _ringing(64, fs, 1500, 0.02, rng)
+            x[i_on: i_on + m] += np.convolve(burst, response, "same")
     sig_power = np.mean(x**2)
     x = x + rng.standard_normal(n) * np.sqrt(sig_power / 10 ** (snr_db / 10))
     return x, np.asarray(t_exit)
@@ -72,6 +82,36 @@ def test_interval_from_onset_to_impact():
     assert np.all(np.abs(offset) < 0.3e-3)
     # differences: within 3 samples of the true differences
     assert np.ptp(offset) < 3 / 51200
+
+
+def test_exit_timed_by_the_faster_bands_when_a_slow_mode_swells():
+    """A lightly damped low mode driven by the re-loading peaks milliseconds after the strike, and
+    the low bands it dominates lead the reading (the clearest): their exit peak would read the
+    interval ~2× too long (5.85 ms for 3 ms with the lead band's own exit). The faster bands see the
+    strike when it comes; the interval runs from the lead's entry onset to their exit."""
+    x, t_exit = passages_record(t_ab_s=3e-3, seed=1, swell=0.2)
+    ev = locate_impacts(x, 51200.0, fault_frequency_hz=50.0)
+    assert ev.detected and ev.separable, ev.reason
+    assert ev.band_hz[1] <= 4000            # a low band leads
+    assert ev.exit_bands_hz and min(b[0] for b in ev.exit_bands_hz) > ev.band_hz[0]
+    assert ev.t_ab_read_s > 4.5e-3          # what the lead band reads
+    assert abs(ev.t_ab_s - 3e-3) < 0.3e-3
+    lo, hi = ev.t_ab_ci_s
+    assert lo <= ev.t_ab_s <= hi and hi < ev.t_ab_read_s
+    # the passages' exits are the strikes, not the swell's peaks
+    d = ev.t_exit_s[:, None] - t_exit[None, :]
+    assert np.median(d[np.arange(d.shape[0]), np.abs(d).argmin(axis=1)]) < 0.3e-3
+
+
+def test_no_faster_band_leaves_the_reading_alone():
+    """Without a swell the record's faster bands see the exit where the lead does (or lead
+    themselves): the estimate stays the bands' agreed interval."""
+    x, _ = passages_record(t_ab_s=3e-3, seed=1)
+    ev = locate_impacts(x, 51200.0, fault_frequency_hz=50.0)
+    assert ev.separable
+    if not ev.exit_bands_hz:
+        assert ev.t_ab_s == ev.t_ab_read_s
+    assert abs(ev.t_ab_s - 3e-3) < 0.3e-3
 
 
 def test_causal_band_filter_delay():

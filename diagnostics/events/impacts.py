@@ -13,7 +13,9 @@ path is *when* energy arrives. This estimator
    average: the events add up, the background does not);
 3. in each band, finds the quiet gap between passages, the **entry onset** (the foot of the first
    event group after the gap) and the **exit impact** (the abruptly rising peak of the passage);
-4. combines the clearest bands (median) with a bootstrap over passages.
+4. combines the clearest bands (median) with a bootstrap over passages, the exit timed by the
+   faster bands where they see it sooner (a slow mode's envelope peaks well after the strike,
+   :func:`_exit_bands`).
 
 A width is only given when the entry and the exit are *separable*: the entry forms its own event
 group clearly above the background, the bands agree, and a band spectrally disjoint from the
@@ -221,6 +223,11 @@ class ImpactEvents:
     exit_rise_s: float = 0.0    # the exit's rise, foot to peak, s (median over the bands that carry T)
     #: the echo estimate of the entry → exit delay from the same passages (None: not run)
     echo: EchoEvents | None = None
+    #: the faster bands that timed the exit impact (:func:`_exit_bands`), Hz; () when the lead band's
+    #: own exit peak did
+    exit_bands_hz: tuple = ()
+    #: the entry → exit interval the bands read and agree on before the faster bands timed the exit, s
+    t_ab_read_s: float | None = None
 
     @property
     def refusal_code(self) -> str | None:
@@ -725,14 +732,37 @@ def _circular_gap(a, b, n) -> float:
     return abs((a - b + n / 2) % n - n / 2)
 
 
-def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> int:
-    """The interval of ``r`` re-read in a resampled average: the exit peak near its position, the foot
-    from the same crossing. The bootstrap thus measures the timing's precision, while which group is
-    the entry and which the exit is decided once, on all passages."""
+def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> tuple[int, int]:
+    """(entry onset, exit impact) of ``r`` re-read in a resampled average, samples of the common
+    window (the exit less the band's delay): the exit peak near its position, the foot from the same
+    crossing. The bootstrap thus measures the timing's precision, while which group is the entry and
+    which the exit is decided once, on all passages."""
     lev = np.roll(_level(avg, fs, s), -r.start)
     w = max(2, int(r.rise_s * fs))
     lo, hi = max(r.exit_pos - w, r.onset_pos + 1), min(r.exit_pos + w + 1, lev.size)
-    return lo + int(np.argmax(lev[lo:hi])) - r.lag - _foot(lev, r.crossing, r.first_core)
+    return (r.start + _foot(lev, r.crossing, r.first_core),
+            r.start + lo + int(np.argmax(lev[lo:hi])) - r.lag)
+
+
+def _exit_bands(readings, bands, chosen, lead, n, fs, s: ImpactSettings) -> list:
+    """The faster bands that time the exit impact the lead band reads (indices; [] for none).
+
+    The exit impact is a strike, broadband and abrupt; after the causal filter's delay
+    (:func:`_band_lag`) every band sees it at the same instant, but a band's averaged envelope peaks
+    only once its modes have taken up the energy. A lightly damped low mode keeps swelling for up to a
+    millisecond after the strike and the re-loading that follows it (simulated passages: the 1–4 kHz
+    bands peak 0.5–2 ms after the hardest strike, the 8–20 kHz bands 0.1–0.4 ms), so the exit is
+    timed by the bands that respond fastest. A faster band (lower edge above every carrying band's,
+    as in :func:`_exit_is_a_swell`) times it when its strongest event, clear of the background
+    (``min_confirm_dynamic_range_db``), lies in the later half of the lead's entry → exit interval and
+    not after its exit: an event there is the exit seen sooner, not the entry (the faster bands often
+    miss the ball's slow de-stressing), and ringing only ever delays a peak.
+    """
+    low = max(bands[k][0] for k in chosen) * (1 + 1e-9)  # a band at the same edge is no faster
+    entry_at, interval = lead.onset, lead.interval
+    return [k for k, r in enumerate(readings)
+            if r.valid and r.dynamic_range_db >= s.min_confirm_dynamic_range_db and r.band_hz[0] > low
+            and 0.5 * interval < (r.exit - r.lag - entry_at) % n <= interval]
 
 
 def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None = None) -> ImpactEvents:
@@ -792,11 +822,18 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     echo = None if s.echo is None else locate_echo(wins, fs, bands, period, s.echo,
                                                    smooth=max(1, round(s.smoothing_s * fs)))
     swell = lead is not None and _exit_is_a_swell(readings, bands, chosen, lead, t_ab * fs, n, fs, s)
+    # the interval the bands agree on (checked below) runs to the lead band's exit peak; the faster
+    # bands time that exit sooner, and then their median exit less the lead's onset is the estimate
+    fast = [] if lead is None else _exit_bands(readings, bands, chosen, lead, n, fs, s)
+    t_read = t_ab
+    if fast:
+        t_ab = float(np.median([(readings[k].exit - readings[k].lag - lead.onset) % n for k in fast])) / fs
+    exit_at = (lead.onset + t_ab * fs if fast else lead.exit - lead.lag) if lead else pre
     if echo is not None and echo.corroborable and t_ab is not None and not swell \
             and abs(t_ab / echo.t_s - 1) <= s.echo.corroboration_tolerance:
         echo = dataclasses.replace(echo, corroborated=True, reason=None)
     common = dict(settings_min_dynamic_range_db=s.min_dynamic_range_db, fs=float(fs),
-                  t_s=(np.arange(n) - (lead.exit - lead.lag if lead else pre)) / fs,
+                  t_s=(np.arange(n) - exit_at) / fs,
                   level=lvl / lvl.max() if lvl.max() > 0 else lvl,
                   band_hz=tuple(bands[lead_k]), n_passages=int(idx.size),
                   readings=tuple(readings), echo=echo)
@@ -811,14 +848,20 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     # every resample's average at once: passage counts times the windows (as the echo's bootstrap)
     counts = np.stack([np.bincount(rng.integers(0, idx.size, idx.size), minlength=idx.size)
                        for _ in range(s.n_bootstrap)]) / idx.size
-    means = {k: rows_matmul(counts, wins[k]) for k in chosen}
-    boots = np.array([np.median([_reread(means[k][b], fs, readings[k], s) for k in chosen]) / fs
-                      for b in range(s.n_bootstrap)])
+    means = {k: rows_matmul(counts, wins[k]) for k in ([*fast, lead_k] if fast else chosen)}
+
+    def resampled(b):
+        if not fast:
+            return np.median([np.subtract(*_reread(means[k][b], fs, readings[k], s)[::-1]) for k in chosen])
+        onset = _reread(means[lead_k][b], fs, lead, s)[0]
+        return np.median([(_reread(means[k][b], fs, readings[k], s)[1] - onset) % n for k in fast])
+
+    boots = np.array([resampled(b) for b in range(s.n_bootstrap)]) / fs
     lo, hi = np.percentile(boots, [2.5, 97.5])
     lo, hi = min(lo, t_ab), max(hi, t_ab)
 
     def close(v):
-        return t_ab > 0 and abs(v / t_ab - 1) <= s.agree_tolerance
+        return t_read > 0 and abs(v / t_read - 1) <= s.agree_tolerance
 
     # the entry is an event of its own (the two-event test) in most bands that read the interval;
     # where entry and exit merge into one group in some bands, others must still part them
@@ -838,11 +881,12 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
         reason = "the bands disagree on the interval"
     elif not confirmed:
         reason = "no spectrally independent band confirms the interval"
-    elif _earlier_entry(readings, strong, t_ab * fs, s):
+    elif _earlier_entry(readings, strong, t_read * fs, s):
         reason = "the bands disagree on the interval: two bands read an earlier entry"
-    t_exit = (idx + (lead.exit - lead.lag - pre)) / fs
+    t_exit = (idx + (exit_at - pre)) / fs
     return ImpactEvents(t_ab_s=t_ab, t_ab_ci_s=(float(lo), float(hi)), t_entry_s=t_exit - t_ab,
                         t_exit_s=t_exit, detected=True, separable=reason is None, reason=reason,
+                        exit_bands_hz=tuple(tuple(bands[k]) for k in fast), t_ab_read_s=t_read,
                         exit_rise_s=float(np.median([readings[k].exit_rise for k in chosen])) / fs, **common)
 
 
