@@ -107,6 +107,27 @@ def _split(line: str, delim: str | None) -> list[str]:
     return parts
 
 
+_INTEGER = re.compile(r"^\s*[+-]?\d+\s*$")
+
+
+def _decimal_comma_column(rows: list[list[str]]) -> bool:
+    """Whether headerless comma-split rows of two integer fields are one column of decimal-comma
+    numbers ("0,0123", "-0,5"): two integer columns do not write a fraction's leading zeros or "-0"."""
+    if not rows or any(len(r) != 2 or not all(_INTEGER.match(f) for f in r) for r in rows):
+        return False
+    return any(r[0].strip() in ("-0", "+0") or (len(r[1].strip()) > 1 and r[1].strip()[0] == "0")
+               for r in rows)
+
+
+def _decimal_comma_hint(delim, names, data_head) -> str:
+    """A hint for two headerless integer columns, which may be one column written with decimal commas."""
+    if delim != "," or names is not None or len(_split(data_head[0][1], ",")) != 2 \
+            or not all(_INTEGER.match(f) for _, line in data_head[:20] for f in _split(line, ",")):
+        return ""
+    return ("; or, if it is one column of numbers written with decimal commas, add a header line "
+            "(e.g. 'signal') or re-export it with decimal points")
+
+
 def _sniff(lines: list[tuple[int, str]], path: Path):
     """Decide header, delimiter and decimal comma from the first lines."""
     first_fields = {d: _split(lines[0][1], d) for d in ("\t", ";", ",", " ")}
@@ -139,6 +160,8 @@ def _sniff(lines: list[tuple[int, str]], path: Path):
         dc = bool(_DECIMAL_COMMA.match(data[0][1]))
     else:
         _, delim, dc = best
+    if delim == "," and not has_header and _decimal_comma_column([_split(s, ",") for _, s in data]):
+        delim, dc = None, True
     return has_header, delim, dc
 
 
@@ -278,7 +301,8 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
             raise InputFileError("no numeric signal column besides the time/index columns", path=path)
         else:
             raise InputFileError(f"several signal columns {[labels[i] for i in candidates]}; pick one "
-                                 "with column=NAME|INDEX", path=path)
+                                 "with column=NAME|INDEX" + _decimal_comma_hint(delim, names, data_head),
+                                 path=path)
     probe_time = time_idx is None and sig_idx != 0 and 0 in numeric_cols and 0 not in index_cols
     parse = {sig_idx}
     if time_idx is not None:
@@ -301,7 +325,8 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
         elif tentative:
             raise InputFileError(
                 f"several signal columns {[labels[i] for i in candidates]} (column {labels[0]!r} is not "
-                f"a time column: it {problem[0]}); pick one with column=NAME|INDEX", path=path)
+                f"a time column: it {problem[0]}); pick one with column=NAME|INDEX"
+                + _decimal_comma_hint(delim, names, data_head), path=path)
     if time_idx is not None:
         with np.errstate(over="ignore"):
             t = data[time_idx] * time_scale
@@ -318,6 +343,9 @@ def _read_csv_as(path: Path, encoding: str, *, column, channel, max_samples) -> 
     x = data[sig_idx]
     if delim is not None:
         info.append(f"delimiter {delim_name}" + (", decimal commas" if dc else "")
+                    + (", header line" if has_header else ", no header"))
+    elif dc:
+        info.append("one column of decimal-comma numbers"
                     + (", header line" if has_header else ", no header"))
     name = names[sig_idx] if names is not None else sig_idx
     return _Raw(signal=x, channel=name, format="csv", fs=fs_list,

@@ -754,3 +754,19 @@ def test_recording_is_frozen(tmp_path):
         rec.signal[0] = 1.0
     assert math.isclose(rec.duration_s, 0.2)
     assert isinstance(BearingGeometry, type)
+
+
+def test_csv_single_decimal_comma_column_without_header(tmp_path):
+    # "0,0123" and "-0,5" are decimal-comma numbers: two integer columns write neither
+    p = tmp_path / "dc0.csv"
+    p.write_text("0,125730\n-0,640423\n1,005000\n", encoding="utf-8")
+    rec = load_recording(p, fs=100)
+    np.testing.assert_array_equal(rec.signal, [0.12573, -0.640423, 1.005])
+    assert any("decimal-comma" in line for line in rec.info)
+
+
+def test_csv_two_integer_columns_stay_two_columns(tmp_path):
+    p = tmp_path / "ints.csv"
+    p.write_text("1,5\n2,7\n3,9\n4,1\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match=r"several signal columns.*decimal commas, add a header line"):
+        load_recording(p, fs=100)

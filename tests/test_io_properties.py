@@ -102,7 +102,8 @@ def test_structured_csv_round_trip_or_documented_error(folder, values, delim, he
     path = folder / "struct.csv"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     rec = _load(path, fs=1000.0, column=n_cols - 1)
-    # one headerless decimal-comma column ("0,5") is read as two comma-separated columns: ambiguous
+    # one headerless decimal-comma column ("1,5") reads as two comma-separated integer columns unless a
+    # fraction's leading zero or a "-0" shows the decimal comma: ambiguous
     ambiguous = n_cols == 1 and decimal_comma and delim != "," and not header
     if rec is not None and corrupt is None and not ambiguous:
         np.testing.assert_allclose(rec.signal, values[:, -1], rtol=1e-15)
