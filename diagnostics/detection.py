@@ -18,12 +18,15 @@ strongest band all exceed their null quantile at the false-alarm probability ``�
   record's largest ``S`` a maximum of many correlated tests; its null is
   ``P(S_max > s) = 1 − (1 − 10^(−s))^M`` with the effective number of tests ``M`` calibrated by
   Monte-Carlo on white and coloured Gaussian noise.
-* ``Z_tot`` — modulated share of the record's power. ``A_h`` is the power of the SES line of
+* ``Z_tot`` — modulated share of the record's power above ``f_vc``. ``A_h`` is the power of the SES line of
   harmonic ``h`` summed over its slip window (so a line smeared by speed fluctuation keeps its
   power), less the Rayleigh noise expectation ``med²/ln 2`` per bin, over the Hann ENBW, square
   rooted: an unbiased line amplitude (a band whose squared envelope is ``P·(1 + m cos 2πft)`` gives
-  ``P·m``). ``Z_tot = (1/H) Σ_h A_h / σ²``, ``σ²`` the record's mean power. Null: Gaussian noise
-  (white, coloured) with shaft harmonics and an amplitude-modulated gear mesh.
+  ``P·m``). ``Z_tot = (1/H) Σ_h A_h / σ²``, ``σ²`` the record's mean power above ``f_vc``, where
+  the bands are read (content below it — sensor drift, an ICP settling transient, cable motion,
+  shaft lines — carries no bearing impacts; counted in ``σ²``, a 2 Hz wander of 3× the vibration's
+  RMS hid the spalls of HIT-SM MFS OR5_1200 and OR8_900). Null: Gaussian noise (white, coloured)
+  with shaft harmonics and an amplitude-modulated gear mesh.
 * ``Z_vc`` — modulated power against the VC vibration: ``(1/H) Σ_h A_h / P_vc``, ``P_vc`` the
   *velocity-weighted* power of the first lines ``k·BPFO``, ``k ≤ 6``, of the raw spectrum
   (``Σ_k P_k/k²``, noise removed without bias: :func:`_vc_power`). Why velocity: in the 5-DOF
@@ -147,7 +150,7 @@ class CombEvidence:
     score : float
         ``S``: the largest noise-only score (−log10 p) over the bands.
     effect_total : float
-        ``Z_tot``: the largest modulated share of the record's power over the bands.
+        ``Z_tot``: the largest modulated share of the record's power above ``f_vc`` over the bands.
     effect_vc : float
         ``Z_vc``: the same modulated power over the velocity-weighted VC line power.
     band_hz : (float, float) or None
@@ -340,8 +343,12 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     if power <= 0:
         return empty
     f_lines = min(f_vc, (s.vc_harmonics + 0.5) * f_bpfo)
-    p_vc = _vc_power(_periodogram(xc), df, f_bpfo, f_lines, s.slip_tolerance)
+    spectrum = _periodogram(xc)
+    p_vc = _vc_power(spectrum, df, f_bpfo, f_lines, s.slip_tolerance)
     p_vc = max(p_vc, 1e-12 * power)
+    # the share is of the power where the bands are read (above f_vc): content below it — sensor
+    # drift, an ICP settling transient, shaft lines — carries no bearing impacts and must not dilute it
+    power = max(float(spectrum[math.ceil(f_vc / df):].sum()), 1e-12 * power)
     max_cols = comb_columns(fs, n, fault_frequencies_hz, settings=s)
     los, his, sess = [], [], []
 
@@ -505,7 +512,8 @@ class Detection:
     def _binding(self, k) -> str:
         c, t = self.combs[k], self.thresholds[k]
         parts = {"noise significance S": (c.score, t["score"]),
-                 "modulated share of the record's power": (c.effect_total, t["effect_total"])}
+                 "modulated share of the record's power above the VC region": (c.effect_total,
+                                                                              t["effect_total"])}
         if self.settings.vc_test:
             parts["modulated power over the varying-compliance velocity lines"] = (c.effect_vc,
                                                                                  t["effect_vc"])

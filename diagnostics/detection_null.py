@@ -9,9 +9,9 @@ Regenerate (seeded, reproducible): ``PYTHONPATH=. python bench/calibrate_detecti
 PROVENANCE = {
     "script": "bench/calibrate_detection.py",
     "master_seed": 20261216,
-    "generated": "2026-12-17",
-    "commit": "5d13e5f",
-    "seconds": 43,
+    "generated": "2026-12-25",
+    "commit": "e3a979f",
+    "seconds": 24,
     "settings": {'false_alarm': 0.01, 'n_harmonics': 3, 'slip_tolerance': 0.02, 'min_order': 15.0, 'vc_harmonics': 6, 'vc_test': True},
     "noise": "60 records each of 8 conditions (white, AR(2) resonance, 1/f; 4096-16384 points, 12-51.2 kHz; half with shaft and gear-mesh lines)",
     "healthy": "1280 simulated healthy bearings, dry Hertz onset (6307/6205/mfpt, 600-2400 rpm, 700-2000 N, resonance 2.5/3.5/5/15 kHz, slip 0-2 %, SNR inf/30/20/10/0/-10 dB, 4096-16384 points at 12-25.6 kHz; 30 % with shaft harmonics and an amplitude-modulated gear mesh)",
@@ -26,18 +26,18 @@ EXCEEDANCE = (1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.007, 0.005, 0.0
 #: log10 of Z_tot_max on Gaussian noise (+ shaft/mesh lines) at those exceedances, per fault type
 NOISE_LOG10_ZTOT_N = 480
 NOISE_LOG10_ZTOT = {
-    'outer_race': (-3.223, -1.8056, -1.5822, -1.4546, -1.2723, -1.1557, -1.0496, -0.9792, -0.916, -0.8651, -0.84, -0.7919),
-    'inner_race': (-3.2963, -1.823, -1.6096, -1.4922, -1.2967, -1.161, -1.0627, -1.0452, -0.994, -0.9577, -0.9308, -0.8326),
-    'ball': (-3.1141, -1.8197, -1.5771, -1.4694, -1.2901, -1.0976, -1.0483, -0.9782, -0.8856, -0.8626, -0.8308, -0.7775),
-    'cage': (-12.0, -12.0, -12.0, -12.0, -2.1909, -1.9303, -1.7842, -1.7392, -1.6096, -1.6055, -1.5877, -1.5686),
+    'outer_race': (-2.8109, -1.5088, -1.4002, -1.3049, -1.1728, -1.0266, -0.9471, -0.8949, -0.8334, -0.7822, -0.7518, -0.7423),
+    'inner_race': (-3.3258, -1.5292, -1.4096, -1.3315, -1.181, -1.0744, -1.0251, -0.9911, -0.8828, -0.8642, -0.832, -0.7871),
+    'ball': (-2.7514, -1.5008, -1.3854, -1.3075, -1.1507, -1.0372, -0.9589, -0.8791, -0.8164, -0.7861, -0.7683, -0.694),
+    'cage': (-12.0, -12.0, -12.0, -12.0, -1.826, -1.6407, -1.5757, -1.5412, -1.4649, -1.4618, -1.4344, -1.416),
 }
 
 #: log10 of Z_vc on simulated healthy bearings at those exceedances, per fault type; Z_vc counts
 #: as 0 on a record failing S or Z_tot at the same exceedance (the three parts call it together)
 HEALTHY_LOG10_ZVC_N = 1280
 HEALTHY_LOG10_ZVC = {
-    'outer_race': (-12.0, 0.5721, 0.9333, 1.2031, 1.6094, 1.7996, 1.887, 1.9672, 2.1088, 2.1324, 2.1717, 2.1938),
-    'inner_race': (-12.0, -0.0264, 0.3751, 0.6463, 0.9517, 1.2141, 1.3278, 1.4092, 1.4994, 1.5887, 1.6471, 1.7362),
-    'ball': (-12.0, -12.0, -0.2993, 0.1044, 0.5648, 0.9277, 1.149, 1.2328, 1.3163, 1.3778, 1.4844, 1.5994),
+    'outer_race': (-12.0, 0.5707, 0.9342, 1.2129, 1.6094, 1.797, 1.8806, 1.9672, 2.1088, 2.1324, 2.1717, 2.1938),
+    'inner_race': (-12.0, -0.0463, 0.3639, 0.6421, 0.9493, 1.2181, 1.3452, 1.4092, 1.4994, 1.5887, 1.6471, 1.7362),
+    'ball': (-12.0, -12.0, -0.2543, 0.1261, 0.5811, 0.9585, 1.149, 1.2328, 1.3462, 1.4139, 1.5167, 1.5994),
     'cage': (-12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0, -12.0),
 }

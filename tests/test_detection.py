@@ -261,3 +261,26 @@ def test_fresh_simulated_healthy_bearings_are_not_called_outer_race():
         zvc, ztot, score, _ = cal._healthy_job((cal._healthy_condition(cond_rng), child))
         called += bool(score[k] > s_thr and ztot[k] > z_thr and zvc[k] > vc_thr)
     assert called <= 1
+
+
+@pytest.mark.parametrize("kind", ["wander", "settling"])
+def test_content_below_the_searched_bands_does_not_dilute_the_share(kind):
+    # sensor drift, cable motion or an ICP settling transient carry no bearing impacts: Z_tot is the
+    # modulated share of the power above f_vc, so a 2 Hz wander or a decaying offset ten times the
+    # vibration's RMS leaves all three statistics where they were, and the spall is still found
+    rec = _sim(2.0, 10.0)
+    x = np.asarray(rec.signal)
+    ff = {"outer_race": rec.bpfo_hz}
+    t = np.arange(x.size) / FS
+    low = np.sin(2 * np.pi * 2.0 * t) if kind == "wander" else np.exp(-t / 0.05)
+    y = x + 10.0 * x.std() * low
+    ref = comb_statistics(x, FS, fault_frequencies_hz=ff)["outer_race"]
+    c = comb_statistics(y, FS, fault_frequencies_hz=ff)["outer_race"]
+    assert c.effect_total == pytest.approx(ref.effect_total, rel=0.02)
+    # the VC lines' noise floor is a median of the bins below 6.5·BPFO: the low content's leakage
+    # moves it a little
+    assert c.effect_vc == pytest.approx(ref.effect_vc, rel=0.1)
+    from spall_core.bearing import get_bearing
+
+    d = detect_fault(y, FS, fault_frequencies_hz=get_bearing("6307").fault_frequencies_hz(rec.shaft_speed_hz))
+    assert d.is_detected("outer_race")

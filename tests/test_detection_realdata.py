@@ -15,8 +15,8 @@ HIT_OR = [f"OR{s}_{r}.mat" for s in (2, 5, 8) for r in (600, 900, 1200)]
 CWRU_OR = ["1730_OR@6_21_DE12.npz", "1730_OR@6_7_DE12.npz", "1750_OR@6_21_DE12.npz", "1772_OR@6_21_DE12.npz",
            "1797_OR@6_21_DE12.npz", "1797_OR@6_21_DE48.npz", "1797_OR@6_7_DE12.npz", "1797_OR@6_7_DE48.npz"]
 MFPT_MISSED = pytest.mark.xfail(strict=True, reason=(
-    "issue 10: MFPT vload 3/4 carry 9 % of their power in the modulated band, below the 12 % that Gaussian "
-    "noise + shaft/mesh lines reach at 1 % (the Z_tot part); S and Z_vc pass"))
+    "issue 10: MFPT vload 3/4 carry 10.5 % of their power above 15·BPFO in the modulated band, below the "
+    "14.7 % that Gaussian noise + shaft/mesh lines reach at 1 % (the Z_tot part); S and Z_vc pass"))
 
 
 def _detect(real_data_dir, folder, name):

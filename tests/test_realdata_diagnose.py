@@ -36,8 +36,9 @@ def test_cwru_healthy_is_not_outer_race(real_data_dir):
 
 
 @pytest.mark.parametrize("load", [1, 2, 5, 6, 7, pytest.param(4, marks=pytest.mark.xfail(
-    strict=True, reason="issue 10 detection: MFPT vload 3/4 carry 9 % of their power in the modulated band, "
-    "below the 12 % that Gaussian noise + shaft/mesh lines reach at 1 % (Z_tot part); reported as none"))])
+    strict=True, reason="issue 10 detection: MFPT vload 3/4 carry 10.5 % of their power above 15·BPFO in "
+    "the modulated band, below the 14.7 % that Gaussian noise + shaft/mesh lines reach at 1 % (Z_tot part); "
+    "reported as none"))])
 def test_mfpt_outer_race_at_81_hz(real_data_dir, load):
     d = _mfpt(real_data_dir, f"OuterRaceFault_vload_{load}.mat")
     assert d.fault_type == "outer_race"
