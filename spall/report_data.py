@@ -342,7 +342,8 @@ def averaged_passage_of(events) -> dict | None:
     The contract: the events stage has an attribute ``averaged_passage`` (an object or a mapping)
     with ``t_s`` and ``level`` (1-D arrays of the same length: the passage's averaged level against
     time, s) and ``t_entry_s`` / ``t_exit_s`` (located A and B on that time axis, or None), and
-    optionally ``t_echo_entry_s`` (the echo estimator's entry, or None).
+    optionally ``t_echo_entry_s`` (the echo estimator's entry, or None) and ``exit_from_hz`` (the
+    lowest edge of the faster bands that timed B, or None).
     """
     ap = getattr(events, "averaged_passage", None)
     if ap is None:
@@ -355,7 +356,7 @@ def averaged_passage_of(events) -> dict | None:
     if t is None or level is None:
         return None
     return {"t_s": t, "level": level, "t_entry_s": get("t_entry_s"), "t_exit_s": get("t_exit_s"),
-            "t_echo_entry_s": get("t_echo_entry_s")}
+            "t_echo_entry_s": get("t_echo_entry_s"), "exit_from_hz": get("exit_from_hz")}
 
 
 def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi: int) -> None:
@@ -404,6 +405,7 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
         doc_t = _documented_t_ab_s(e)
         plot_averaged_passage(ax, ap["t_s"], ap["level"], t_entry_s=ap["t_entry_s"], t_exit_s=ap["t_exit_s"],
                               t_echo_entry_s=ap.get("t_echo_entry_s"), sized=sized,
+                              exit_from_hz=ap.get("exit_from_hz"),
                               t_documented_s=doc_t, title=e["file"].split("/")[-1])
         # the passage around its events: the quiet gap between passages says nothing more
         span = max([abs(v) for v in (doc_t, ap["t_entry_s"], ap.get("t_echo_entry_s")) if v] + [1e-3])

@@ -122,6 +122,10 @@ def test_plot_averaged_passage_marks_a_b_and_the_documented_extent():
     dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
     assert len(dashed) == 1 and dashed[0].get_xdata()[0] == pytest.approx(0.62)
     assert any("echo entry 0.620 ms" in s.get_text() for s in ax.get_legend().get_texts())
+    # B timed in faster bands than the drawn one: its label says where from
+    ax = Figure().subplots()
+    plot_averaged_passage(ax, t, level, t_entry_s=0.5e-3, t_exit_s=3.0e-3, exit_from_hz=11250.0)
+    assert any("B (exit, bands ≥ 11.2 kHz) 3.000 ms" in s.get_text() for s in ax.get_legend().get_texts())
     # a refused reading (no width): A and B dotted grey, labelled refused, no measured-T_AB arrow
     ax = Figure().subplots()
     plot_averaged_passage(ax, t, level, t_entry_s=0.5e-3, t_exit_s=3.0e-3, sized=False)

@@ -242,12 +242,16 @@ class ImpactEvents:
     @property
     def averaged_passage(self) -> dict:
         """The averaged passage with the located events on its time axis (0 at the exit impact), for
-        figures: ``{t_s, level, t_entry_s, t_exit_s, t_echo_entry_s}`` (the last: one accepted echo
-        delay before the exit, else None)."""
+        figures: ``{t_s, level, t_entry_s, t_exit_s, t_echo_entry_s, exit_from_hz}`` (``t_echo_entry_s``:
+        one accepted echo delay before the exit, else None; ``exit_from_hz``: the lowest edge of the
+        faster bands that timed the exit, else None — the drawn level is the lead band's, whose peak
+        then comes after the exit)."""
         located = self.t_ab_s is not None
         echo = self.echo is not None and self.echo.usable
+        fast = min((b[0] for b in self.exit_bands_hz), default=None)
         return {"t_s": self.t_s, "level": self.level, "t_entry_s": -self.t_ab_s if located else None,
-                "t_exit_s": 0.0 if located else None, "t_echo_entry_s": -self.echo.t_s if echo else None}
+                "t_exit_s": 0.0 if located else None, "t_echo_entry_s": -self.echo.t_s if echo else None,
+                "exit_from_hz": fast if located else None}
 
 
 def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = None):

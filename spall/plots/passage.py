@@ -13,7 +13,8 @@ __all__ = ["plot_averaged_passage"]
 
 
 def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s=None, t_echo_entry_s=None,
-                          title: str = "", level_label: str = "averaged level (a.u.)", legend: bool = True,
+                          exit_from_hz: float | None = None, title: str = "",
+                          level_label: str = "averaged level (a.u.)", legend: bool = True,
                           sized: bool = True):
     """Draw an averaged passage on ``ax``, with A, B and the documented entry-to-exit time.
 
@@ -34,6 +35,9 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
         start of the axis when A is not located).
     t_echo_entry_s : float, optional
         The echo estimator's entry: one echo delay before B (dashed; None: no accepted echo).
+    exit_from_hz : float, optional
+        B was timed in faster bands, from this frequency up (said in its label: the drawn level is a
+        slower band's, whose mode keeps swelling after the strike, so its peak comes after B).
     title : str
     level_label : str
         Y-axis label (the level's units).
@@ -61,8 +65,9 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
         ax.axvline(t_entry_s * ms, **{"color": palette.A, **style},
                    label=f"A (entry{refused}) {t_entry_s * ms:.3f} ms")
     if t_exit_s is not None and math.isfinite(t_exit_s):
+        timed = "" if exit_from_hz is None else f", bands ≥ {exit_from_hz / 1e3:.1f} kHz"
         ax.axvline(t_exit_s * ms, **{"color": palette.B, **style},
-                   label=f"B (exit) {t_exit_s * ms:.3f} ms")
+                   label=f"B (exit{timed}) {t_exit_s * ms:.3f} ms")
     if t_echo_entry_s is not None and math.isfinite(t_echo_entry_s):
         ax.axvline(t_echo_entry_s * ms, color=palette.A, lw=1.2, ls="--",
                    label=f"echo entry {t_echo_entry_s * ms:.3f} ms")
