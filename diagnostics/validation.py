@@ -56,6 +56,7 @@ __all__ = [
     "integer_counts_note",
     "is_integer_counts",
     "remove_offset",
+    "remove_wander",
     "validate_record",
     "validate_recording",
 ]
@@ -388,6 +389,36 @@ def integer_counts_note(x, *, scale_known: bool = False) -> str | None:
             "amplitudes are in counts")
 
 
+def remove_wander(x, fs: float, cutoff_hz: float, *, ratio: float = 1.0) -> tuple[np.ndarray, str | None]:
+    """Remove the content below ``cutoff_hz`` when it is large; (signal, note or None).
+
+    Below half the cage frequency no bearing mechanism makes vibration: what lies there is the
+    sensor's or the mounting's — an ICP settling transient, cable or base motion, a DC-coupled
+    channel's wander. When its rms exceeds ``ratio`` × the rms of the rest it is removed by a
+    zero-phase 4th-order Butterworth high-pass (``scipy.signal.sosfiltfilt``: no event shifts in
+    time). Large, it would otherwise make the circular transforms of the later stages see a step
+    where the record wraps (a 30× settling transient moved HIT-SM OR5_1200's width by 8 %). A record
+    without such content is returned as it came, so its numbers do not move.
+    """
+    from scipy.signal import butter, sosfiltfilt
+
+    a = np.asarray(x, dtype=np.float64)
+    if not 0 < cutoff_hz < 0.5 * fs:
+        return a, None
+    sos = butter(4, cutoff_hz, "highpass", fs=fs, output="sos")
+    if a.size <= 3 * (2 * len(sos) + 1):
+        return a, None
+    high = sosfiltfilt(sos, a)
+    low_rms = float(np.sqrt(np.mean((a - high) ** 2)))
+    rest_rms = float(np.sqrt(np.mean(high**2)))
+    if not low_rms > ratio * rest_rms:
+        return a, None
+    y = np.ascontiguousarray(high)
+    y.setflags(write=False)
+    return y, (f"content below {cutoff_hz:.3g} Hz ({low_rms / rest_rms:.3g} × the rms of the rest: sensor "
+               f"settling, cable or base motion) removed with a zero-phase high-pass")
+
+
 # --------------------------------------------------------------------------------------------
 # all together
 @dataclass(frozen=True, kw_only=True)
@@ -397,7 +428,8 @@ class ValidationResult:
     Attributes
     ----------
     signal : ndarray of float64, read-only
-        The record ready for analysis (mean and, when large, a linear drift removed).
+        The record ready for analysis (mean and, when large, a linear drift and the content below
+        half the cage frequency removed: :func:`remove_offset`, :func:`remove_wander`).
     fs_hz, shaft_speed_hz : float
     bearing : BearingGeometry
     fault_frequencies_hz : dict of str to float
@@ -521,12 +553,15 @@ def validate_record(
     mask.setflags(write=False)
     removal = remove_offset(a, fs)
     notes.extend(removal.notes)
+    signal, wander = remove_wander(removal.signal, fs, 0.5 * freqs["cage"])
+    if wander:
+        notes.append(wander)
     counts = is_integer_counts(a) and not scale_known
     note = integer_counts_note(a, scale_known=scale_known)
     if note:
         notes.append(note)
     return ValidationResult(
-        signal=removal.signal, fs_hz=fs, shaft_speed_hz=speed, bearing=geometry,
+        signal=signal, fs_hz=fs, shaft_speed_hz=speed, bearing=geometry,
         fault_frequencies_hz=freqs, n_fault_periods=float(periods), clipped=mask, offset=removal.offset,
         drift_per_s=removal.drift_per_s, drift_removed=removal.drift_removed, integer_counts=counts,
         notes=tuple(notes), warnings=() if clip_msg is None else (clip_msg,))

@@ -22,6 +22,7 @@ from diagnostics.validation import (
     integer_counts_note,
     is_integer_counts,
     remove_offset,
+    remove_wander,
     validate_record,
     validate_recording,
 )
@@ -252,3 +253,40 @@ def test_validate_recording_uses_file_values(tmp_path):
     assert any("integer counts" in note for note in res.notes)
     with pytest.raises(ParameterError, match="shaft speed -1 Hz must be > 0"):
         validate_recording(rec, shaft_speed_hz=-1.0)
+
+
+def test_remove_wander_takes_out_large_content_below_the_cutoff_only():
+    rng = np.random.default_rng(20261225)
+    fs, n = 15360.0, 32768
+    t = np.arange(n) / fs
+    vib = rng.standard_normal(n)
+    # a record without such content comes back as it was: its numbers do not move
+    same, note = remove_wander(vib, fs, 4.0)
+    assert note is None and np.array_equal(same, vib)
+    # a 1 Hz wander 10 × the vibration: removed (zero phase: the vibration is left in place)
+    y, note = remove_wander(vib + 10.0 * np.sin(2 * np.pi * 1.0 * t), fs, 4.0)
+    assert note is not None and note.startswith("content below 4 Hz") and "zero-phase" in note
+    inner = slice(n // 8, -n // 8)  # the filter's edges aside
+    assert np.corrcoef(y[inner], vib[inner])[0, 1] > 0.99
+    assert np.std(y[inner]) == pytest.approx(np.std(vib[inner]), rel=0.02)
+    # a cutoff outside (0, fs/2) or a record too short for the filter: returned unchanged
+    assert remove_wander(vib, fs, 0.0)[1] is None and remove_wander(vib, fs, fs)[1] is None
+    assert remove_wander(vib[:12] + 100.0, fs, 4.0)[1] is None
+
+
+def test_a_settling_transient_does_not_move_the_width():
+    # an ICP sensor settling from 100 × the vibration's rms: validate_record removes what lies below
+    # half the cage frequency, so the spall is sized as without it (before: no width)
+    from diagnostics.pipeline import DiagnosisPipeline
+    from simulator import simulate_record
+
+    rec = simulate_record(2e-3, shaft_speed_hz=25.0, snr_db=10.0, slip=0.01, seed=3)
+    x = np.asarray(rec.signal)
+    t = np.arange(x.size) / FS
+    pipe = DiagnosisPipeline()
+    clean = pipe.run(x, FS, shaft_speed_hz=25.0, bearing="6307", warn=False)
+    settling = pipe.run(x + 100.0 * x.std() * np.exp(-t / 0.2), FS, shaft_speed_hz=25.0, bearing="6307",
+                        warn=False)
+    assert clean.width_mm is not None
+    assert settling.width_mm == pytest.approx(clean.width_mm, rel=1e-6)
+    assert any(n.startswith("content below") for n in settling.notes)
