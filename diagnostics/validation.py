@@ -405,10 +405,15 @@ def remove_wander(x, fs: float, cutoff_hz: float, *, ratio: float = 1.0) -> tupl
     a = np.asarray(x, dtype=np.float64)
     if not 0 < cutoff_hz < 0.5 * fs:
         return a, None
-    sos = butter(4, cutoff_hz, "highpass", fs=fs, output="sos")
-    if a.size <= 3 * (2 * len(sos) + 1):
+    if a.size <= 15:  # sosfiltfilt's padding of two second-order sections
         return a, None
-    high = sosfiltfilt(sos, a)
+    # a cheap look first (one transform, ~0.1 ms at 8192 points against ~1.2 ms for the design and
+    # the filter): the filter runs only where the bins below twice the cutoff hold a quarter of the bar
+    p = np.abs(np.fft.rfft(a - a.mean())) ** 2
+    k = min(p.size, int(np.ceil(2.0 * cutoff_hz * a.size / fs)) + 1)
+    if p[1:k].sum() <= 0.25 * ratio**2 * p[k:].sum():
+        return a, None
+    high = sosfiltfilt(butter(4, cutoff_hz, "highpass", fs=fs, output="sos"), a)
     low_rms = float(np.sqrt(np.mean((a - high) ** 2)))
     rest_rms = float(np.sqrt(np.mean(high**2)))
     if not low_rms > ratio * rest_rms:
