@@ -348,7 +348,7 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
     p_vc = max(p_vc, 1e-12 * power)
     # the share is of the power where the bands are read (above f_vc): content below it — sensor
     # drift, an ICP settling transient, shaft lines — carries no bearing impacts and must not dilute it
-    power = max(float(spectrum[math.ceil(f_vc / df):].sum()), 1e-12 * power)
+    power_read = max(float(spectrum[math.ceil(f_vc / df):].sum()), 1e-12 * power)
     max_cols = comb_columns(fs, n, fault_frequencies_hz, settings=s)
     los, his, sess = [], [], []
 
@@ -410,7 +410,7 @@ def comb_statistics(x, fs, *, fault_frequencies_hz: dict, settings: DetectionSet
         ok = mod[i, j] > 0
         out[k] = CombEvidence(
             fault_type=k, frequency_hz=float(f0s[j]), score=float(sc[:, j].max()),
-            effect_total=float(mod[i, j] / power), effect_vc=float(mod[i, j] / p_vc),
+            effect_total=float(mod[i, j] / power_read), effect_vc=float(mod[i, j] / p_vc),
             band_hz=(float(lo[i]), float(hi[i])) if ok else None, n_bands=int(allowed[:, j].sum()),
         )
     return out

@@ -369,7 +369,7 @@ class DiagnosisPipeline:
             imp, bearing=vr.bearing, fault_frequency_hz=fault_frequency_hz, mapping=c.finite_ball,
             unreliable=self._clipping(vr, np.r_[imp.t_entry_s, imp.t_exit_s], fs))
         if imp.exit_bands_hz:
-            k, lo = len(imp.exit_bands_hz), min(b[0] for b in imp.exit_bands_hz)
+            k, lo = len(imp.exit_bands_hz), imp.exit_from_hz
             lag_ms = (imp.t_ab_read_s - imp.t_ab_s) * 1e3
             band = f"{imp.band_hz[0] / 1e3:.1f}–{imp.band_hz[1] / 1e3:.1f} kHz"
             notes.append(f"exit impact timed in {k} faster band{'s' * (k > 1)} (from {lo / 1e3:.1f} kHz "

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from diagnostics import _fft
 from diagnostics._checks import check_fs
 from spall_core.bearing import BearingGeometry, get_bearing
 from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
@@ -403,13 +404,11 @@ def remove_wander(x, fs: float, cutoff_hz: float, *, ratio: float = 1.0) -> tupl
     from scipy.signal import butter, sosfiltfilt
 
     a = np.asarray(x, dtype=np.float64)
-    if not 0 < cutoff_hz < 0.5 * fs:
-        return a, None
-    if a.size <= 15:  # sosfiltfilt's padding of two second-order sections
+    if not 0 < cutoff_hz < 0.5 * fs or a.size <= 15:  # 15: sosfiltfilt's padding of two sections
         return a, None
     # a cheap look first (one transform, ~0.1 ms at 8192 points against ~1.2 ms for the design and
     # the filter): the filter runs only where the bins below twice the cutoff hold a quarter of the bar
-    p = np.abs(np.fft.rfft(a - a.mean())) ** 2
+    p = np.abs(_fft.rfft(a - a.mean())) ** 2
     k = min(p.size, int(np.ceil(2.0 * cutoff_hz * a.size / fs)) + 1)
     if p[1:k].sum() <= 0.25 * ratio**2 * p[k:].sum():
         return a, None

@@ -110,19 +110,22 @@ def _split(line: str, delim: str | None) -> list[str]:
 _INTEGER = re.compile(r"^\s*[+-]?\d+\s*$")
 
 
+def _integer_pairs(rows: list[list[str]]) -> bool:
+    """Whether every comma-split row is two integer fields (or one decimal-comma number)."""
+    return bool(rows) and all(len(r) == 2 and all(_INTEGER.match(f) for f in r) for r in rows)
+
+
 def _decimal_comma_column(rows: list[list[str]]) -> bool:
     """Whether headerless comma-split rows of two integer fields are one column of decimal-comma
     numbers ("0,0123", "-0,5"): two integer columns do not write a fraction's leading zeros or "-0"."""
-    if not rows or any(len(r) != 2 or not all(_INTEGER.match(f) for f in r) for r in rows):
-        return False
-    return any(r[0].strip() in ("-0", "+0") or (len(r[1].strip()) > 1 and r[1].strip()[0] == "0")
-               for r in rows)
+    return _integer_pairs(rows) and any(
+        r[0].strip() in ("-0", "+0") or (len(r[1].strip()) > 1 and r[1].strip()[0] == "0") for r in rows)
 
 
 def _decimal_comma_hint(delim, names, data_head) -> str:
     """A hint for two headerless integer columns, which may be one column written with decimal commas."""
-    if delim != "," or names is not None or len(_split(data_head[0][1], ",")) != 2 \
-            or not all(_INTEGER.match(f) for _, line in data_head[:20] for f in _split(line, ",")):
+    rows = [_split(line, ",") for _, line in data_head[:20]]
+    if delim != "," or names is not None or not _integer_pairs(rows):
         return ""
     return ("; or, if it is one column of numbers written with decimal commas, add a header line "
             "(e.g. 'signal') or re-export it with decimal points")

@@ -240,6 +240,11 @@ class ImpactEvents:
         return "too_noisy" if hidden else "not_separable"
 
     @property
+    def exit_from_hz(self) -> float | None:
+        """The lowest edge of the faster bands that timed the exit impact, Hz (None: the lead band did)."""
+        return min((b[0] for b in self.exit_bands_hz), default=None)
+
+    @property
     def averaged_passage(self) -> dict:
         """The averaged passage with the located events on its time axis (0 at the exit impact), for
         figures: ``{t_s, level, t_entry_s, t_exit_s, t_echo_entry_s, exit_from_hz}`` (``t_echo_entry_s``:
@@ -248,10 +253,9 @@ class ImpactEvents:
         then comes after the exit)."""
         located = self.t_ab_s is not None
         echo = self.echo is not None and self.echo.usable
-        fast = min((b[0] for b in self.exit_bands_hz), default=None)
         return {"t_s": self.t_s, "level": self.level, "t_entry_s": -self.t_ab_s if located else None,
                 "t_exit_s": 0.0 if located else None, "t_echo_entry_s": -self.echo.t_s if echo else None,
-                "exit_from_hz": fast if located else None}
+                "exit_from_hz": self.exit_from_hz if located else None}
 
 
 def candidate_bands(fs, fault_frequency_hz, settings: ImpactSettings | None = None):
@@ -718,17 +722,22 @@ def _exit_is_a_swell(readings, bands, chosen, lead, t_ab, n, fs, s: ImpactSettin
     as a ~1 mm spall). Only bands that clear ``min_confirm_dynamic_range_db`` speak; each one's
     timing resolution is its rise time.
     """
-    low = max(bands[k][0] for k in chosen)
     exit_at = lead.exit - lead.lag
     entry_at = exit_at - t_ab
-    for r in readings:
-        if not r.valid or r.dynamic_range_db < s.min_confirm_dynamic_range_db or r.band_hz[0] <= low:
-            continue
+    for _, r in _faster_readings(readings, bands, chosen, s):
         tol = max(2.0, r.rise_s * fs)
         at = r.exit - r.lag
         if _circular_gap(at, entry_at, n) <= tol < _circular_gap(at, exit_at, n):
             return True
     return False
+
+
+def _faster_readings(readings, bands, chosen, s: ImpactSettings, *, edge_rtol: float = 0.0):
+    """(index, reading) of the valid bands faster than every carrying band (lower edge above theirs,
+    beyond ``edge_rtol`` relative) whose events clear ``min_confirm_dynamic_range_db``."""
+    low = max(bands[k][0] for k in chosen) * (1 + edge_rtol)
+    return [(k, r) for k, r in enumerate(readings)
+            if r.valid and r.dynamic_range_db >= s.min_confirm_dynamic_range_db and r.band_hz[0] > low]
 
 
 def _circular_gap(a, b, n) -> float:
@@ -748,25 +757,28 @@ def _reread(avg, fs, r: BandReading, s: ImpactSettings) -> tuple[int, int]:
             r.start + lo + int(np.argmax(lev[lo:hi])) - r.lag)
 
 
-def _exit_bands(readings, bands, chosen, lead, n, fs, s: ImpactSettings) -> list:
-    """The faster bands that time the exit impact the lead band reads (indices; [] for none).
+def _exit_bands(readings, bands, chosen, lead, n, s: ImpactSettings) -> dict[int, int]:
+    """The faster bands that time the exit impact the lead band reads: {index: the lead's entry onset
+    → that band's exit, samples} ({} for none).
 
     The exit impact is a strike, broadband and abrupt; after the causal filter's delay
     (:func:`_band_lag`) every band sees it at the same instant, but a band's averaged envelope peaks
     only once its modes have taken up the energy. A lightly damped low mode keeps swelling for up to a
     millisecond after the strike and the re-loading that follows it (simulated passages: the 1–4 kHz
     bands peak 0.5–2 ms after the hardest strike, the 8–20 kHz bands 0.1–0.4 ms), so the exit is
-    timed by the bands that respond fastest. A faster band (lower edge above every carrying band's,
-    as in :func:`_exit_is_a_swell`) times it when its strongest event, clear of the background
-    (``min_confirm_dynamic_range_db``), lies in the later half of the lead's entry → exit interval and
-    not after its exit: an event there is the exit seen sooner, not the entry (the faster bands often
-    miss the ball's slow de-stressing), and ringing only ever delays a peak.
+    timed by the bands that respond fastest. A faster band (:func:`_faster_readings`: its strongest
+    event clear of the background) times it when that event lies in the later half of the lead's
+    entry → exit interval and not after its exit: an event there is the exit seen sooner, not the
+    entry (the faster bands often miss the ball's slow de-stressing), and ringing only ever delays a
+    peak.
     """
-    low = max(bands[k][0] for k in chosen) * (1 + 1e-9)  # a band at the same edge is no faster
-    entry_at, interval = lead.onset, lead.interval
-    return [k for k, r in enumerate(readings)
-            if r.valid and r.dynamic_range_db >= s.min_confirm_dynamic_range_db and r.band_hz[0] > low
-            and 0.5 * interval < (r.exit - r.lag - entry_at) % n <= interval]
+    out = {}
+    # a band whose lower edge is a carrying band's, computed another way, is no faster
+    for k, r in _faster_readings(readings, bands, chosen, s, edge_rtol=1e-9):
+        t = (r.exit - r.lag - lead.onset) % n
+        if 0.5 * lead.interval < t <= lead.interval:
+            out[k] = t
+    return out
 
 
 def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None = None) -> ImpactEvents:
@@ -828,10 +840,10 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     swell = lead is not None and _exit_is_a_swell(readings, bands, chosen, lead, t_ab * fs, n, fs, s)
     # the interval the bands agree on (checked below) runs to the lead band's exit peak; the faster
     # bands time that exit sooner, and then their median exit less the lead's onset is the estimate
-    fast = [] if lead is None else _exit_bands(readings, bands, chosen, lead, n, fs, s)
+    fast = {} if lead is None else _exit_bands(readings, bands, chosen, lead, n, s)
     t_read = t_ab
     if fast:
-        t_ab = float(np.median([(readings[k].exit - readings[k].lag - lead.onset) % n for k in fast])) / fs
+        t_ab = float(np.median(list(fast.values()))) / fs
     exit_at = (lead.onset + t_ab * fs if fast else lead.exit - lead.lag) if lead else pre
     if echo is not None and echo.corroborable and t_ab is not None and not swell \
             and abs(t_ab / echo.t_s - 1) <= s.echo.corroboration_tolerance:
@@ -854,9 +866,10 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
                        for _ in range(s.n_bootstrap)]) / idx.size
     means = {k: rows_matmul(counts, wins[k]) for k in ([*fast, lead_k] if fast else chosen)}
 
-    def resampled(b):
+    def resampled(b):  # the interval in resample b, read as on all passages
         if not fast:
-            return np.median([np.subtract(*_reread(means[k][b], fs, readings[k], s)[::-1]) for k in chosen])
+            return np.median([exit_ - onset for onset, exit_ in
+                              (_reread(means[k][b], fs, readings[k], s) for k in chosen)])
         onset = _reread(means[lead_k][b], fs, lead, s)[0]
         return np.median([(_reread(means[k][b], fs, readings[k], s)[1] - onset) % n for k in fast])
 
