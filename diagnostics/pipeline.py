@@ -384,6 +384,12 @@ class DiagnosisPipeline:
                          f"bands reads the same interval, and the two together carry it")
         elif w.method == "impact_echo" and imp.reason is not None:
             notes.append(f"entry-onset reading: {imp.reason}; the echo carries the interval")
+        if imp.echo is not None and imp.echo.usable and imp.echo.balanced_bands:
+            e, limit_db = imp.echo, c.impacts.echo.max_pair_imbalance_db
+            notes.append(f"echo estimator: the earlier of the two events {e.t_s * 1e3:.3g} ms apart is the "
+                         f"strongest in some bands; both stand within {limit_db:g} dB of each other at the "
+                         f"same instants in {e.balanced_bands} bands sharing no frequency (two events of "
+                         f"the passage, not one event's ringing)")
         return imp, w
 
 

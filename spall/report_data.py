@@ -387,7 +387,8 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
                     "on the events stage), so the averaged-passage figures of the HIT-SM files are not drawn."
                 )))
                 return
-            panels.append((e, ap, diag.width_mm is not None))
+            echo_carries = diag.event_method == "impact_echo" and not diag.stages.impacts.separable
+            panels.append((e, ap, diag.width_mm is not None, echo_carries))
     except Exception as exc:  # another part's code: the figure is optional, the tables stand
         sec.blocks.append(Notice(text=unavailable_reason(exc, "The averaged-passage figures")))
         return
@@ -401,10 +402,11 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
     axes = fig.subplots(nrow, ncol, squeeze=False).ravel()
     for ax in axes[len(panels):]:
         ax.set_axis_off()
-    for ax, (e, ap, sized) in zip(axes, panels, strict=False):
+    for ax, (e, ap, sized, echo_carries) in zip(axes, panels, strict=False):
         doc_t = _documented_t_ab_s(e)
         plot_averaged_passage(ax, ap["t_s"], ap["level"], t_entry_s=ap["t_entry_s"], t_exit_s=ap["t_exit_s"],
                               t_echo_entry_s=ap.get("t_echo_entry_s"), sized=sized,
+                              echo_carries=echo_carries,
                               exit_from_hz=ap.get("exit_from_hz"),
                               t_documented_s=doc_t, title=e["file"].split("/")[-1])
         # the passage around its events: the quiet gap between passages says nothing more
@@ -414,5 +416,7 @@ def _averaged_passages(sec: Section, folder: Path, files, *, real_data_dir, dpi:
     figure(sec, folder, "hit_sm_passages.png", fig,
            "HIT-SM outer-race files: the averaged passage with the located entry A and exit B (dotted grey "
            "where the diagnosis refused that reading and gave no width), the echo estimator's entry one "
-           "echo delay before B (dashed, where the echo carries or confirms), and the entry-to-exit time "
-           "the documented extent implies (shaded, from A).", dpi=dpi)
+           "echo delay before B (dashed, where the echo carries or confirms; where it carries and the "
+           "onset reading was refused, that A is dotted grey and the measured T_AB is the echo's), and "
+           "the entry-to-exit time the documented extent implies (shaded, from the entry the width "
+           "runs from).", dpi=dpi)

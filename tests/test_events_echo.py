@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from diagnostics.events.echo import (
     EchoSettings,
     _disjoint_chain,
+    balanced_pair_bands,
     band_cepstrum_z,
     echo_consensus,
     locate_echo,
@@ -220,3 +221,66 @@ def test_corroboration_settings_are_validated():
         EchoSettings(min_disjoint_bands=3, min_corroborated_bands=4)
     with pytest.raises(ParameterError, match="corroboration_tolerance"):
         EchoSettings(corroboration_tolerance=0.6)
+
+
+def _pair_windows(later_db, *, delay=300, at=900, n=1400, n_pass=60, shift=None, seed=0):
+    """Passages of bands 1–2, 2–4, 4–8, 8–16 kHz: an event at ``at − delay`` and one at ``at``, the
+    later ``later_db[k]`` dB relative to the earlier in band k (both decaying over 0.3 ms; ``shift[k]``
+    moves band k's pair), on an exponential background (a squared envelope of noise)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / FS
+    shift = [0] * len(later_db) if shift is None else shift
+
+    def event(i):
+        return np.where(np.arange(n) >= i, np.exp(-(t - i / FS) / 0.3e-3), 0.0)
+
+    wins = []
+    for db, d in zip(later_db, shift, strict=True):
+        avg = 1.0 + 1e3 * (event(at - delay + d) + 10 ** (db / 10) * event(at + d))
+        wins.append(avg * rng.exponential(1.0, (n_pass, n)))
+    return wins
+
+
+PAIR_BANDS = [(1e3, 2e3), (2e3, 4e3), (4e3, 8e3), (8e3, 16e3)]
+
+
+def test_an_entry_as_strong_as_the_exit_is_an_echo_of_two_events():
+    """HIT-SM MFS OR5's passages: the earlier event is the strongest in the faster bands (nothing
+    stands one delay before their peaks), the later one in the slow band; within 6 dB of each other
+    at the same instants in 4 disjoint bands, the delay is accepted."""
+    wins = _pair_windows([3.0, -2.0, -2.0, -3.0])
+    e = locate_echo(wins, FS, PAIR_BANDS, 1400.0)
+    assert e.accepted, e.reason
+    assert abs(e.t_s * FS - 300) <= 2 and e.balanced_bands == 4
+    assert e.entry_contrast_db < 6.0  # the median band saw nothing one delay before its peak
+
+
+def test_an_exit_whose_later_ringing_is_weak_in_the_fast_bands_is_not_an_echo():
+    """One strike and what follows it (a rebound, a slow mode's swell): comparable to the strike only
+    in the slow band, 15 dB below it above 2 kHz — one event, no delay accepted."""
+    wins = _pair_windows([1.0, -15.0, -15.0, -15.0])
+    e = locate_echo(wins, FS, PAIR_BANDS, 1400.0)
+    assert not e.accepted and e.balanced_bands <= 1
+    assert "nothing comes" in e.reason
+
+
+def test_balanced_pairs_must_sit_at_the_same_instants_in_every_band():
+    avgs = [w.mean(axis=0) for w in _pair_windows([3.0, -2.0, -2.0, -3.0], shift=[0, 0, 80, 0])]
+    assert balanced_pair_bands(avgs, FS, PAIR_BANDS, range(4), 300) == 0
+    avgs = [w.mean(axis=0) for w in _pair_windows([3.0, -2.0, -2.0, -3.0])]
+    assert balanced_pair_bands(avgs, FS, PAIR_BANDS, range(4), 300) == 4
+    # a band's causal delay is taken off before the instants are compared
+    avgs = [w.mean(axis=0) for w in _pair_windows([3.0, -2.0, -2.0, -3.0], shift=[100, 0, 0, 0])]
+    assert balanced_pair_bands(avgs, FS, PAIR_BANDS, range(4), 300) == 0
+    assert balanced_pair_bands(avgs, FS, PAIR_BANDS, range(4), 300, lags=[100, 0, 0, 0]) == 4
+
+
+@given(later_db=st.lists(st.floats(-5.0, 5.0), min_size=4, max_size=4), seed=st.integers(0, 50))
+@settings(max_examples=20, deadline=None)
+def test_balanced_pair_count_does_not_depend_on_which_event_is_stronger(later_db, seed):
+    """Property: swapping the events' strengths (the later as strong as the earlier was) counts the
+    same bands: the test asks for two comparable events, not for an order of strength."""
+    a = [w.mean(axis=0) for w in _pair_windows(later_db, seed=seed)]
+    b = [w.mean(axis=0) for w in _pair_windows([-v for v in later_db], seed=seed)]
+    assert balanced_pair_bands(a, FS, PAIR_BANDS, range(4), 300) == 4
+    assert balanced_pair_bands(b, FS, PAIR_BANDS, range(4), 300) == 4

@@ -97,13 +97,15 @@ def test_or8_echo_is_an_independent_estimate_that_holds_the_extent(real_data_dir
 
 
 @pytest.mark.parametrize("rpm", [600, 900])
-def test_a_refusal_of_steps_inside_the_exit_gives_way_to_the_envelope_paths(real_data_dir, rpm):
-    """OR5 at 600/900 rpm: neither path sizes. The step template reads ~5 samples (its steps lie in
-    the ringing of the exit impact), the envelope path sees the events ~150 samples apart: the
-    verdict is the envelope path's, the step template's refusal a note."""
-    d, _ = _diagnose(real_data_dir, f"hit-or5-{rpm}")
-    assert d.width_mm is None and d.event_method in ("impact_envelope", "impact_echo")
-    assert "6-sample floor" not in d.verdict
-    assert any(n.startswith("step template: no width") for n in d.notes)
-    assert not any(n.startswith("envelope event path:") for n in d.notes)
-    assert d.t_ab_s * 51200 > 50
+def test_or5_two_events_of_comparable_strength_carry_the_echo_width(real_data_dir, rpm):
+    """OR5 at 600/900 rpm: the earlier of the passage's two events is the strongest in the bands
+    above ~3 kHz, so the onset reading sees no entry group of its own and nothing stands one delay
+    before those bands' peaks. Both events lie within 6 dB of each other at the same instants in
+    at least three disjoint bands: the echo carries the width (5°: 2.05 mm), and the onset reading's
+    refusal is a note."""
+    d, r = _diagnose(real_data_dir, f"hit-or5-{rpm}")
+    assert d.event_method == "impact_echo" and d.stages.impacts.echo.balanced_bands >= 3
+    assert d.extent_deg == pytest.approx(r.extent_deg, rel=0.10)
+    assert d.extent_ci_deg[0] <= r.extent_deg <= d.extent_ci_deg[1]
+    assert any(n.startswith("entry-onset reading:") for n in d.notes)
+    assert any("within 6 dB of each other at the same instants" in n for n in d.notes)

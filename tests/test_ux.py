@@ -133,6 +133,16 @@ def test_plot_averaged_passage_marks_a_b_and_the_documented_extent():
     assert len(dotted) == 2 and {to_hex(ln.get_color()) for ln in dotted} == {to_hex(palette.REFUSED)}
     assert any("refused" in s.get_text() for s in ax.get_legend().get_texts())
     assert not any("measured T_AB" in t.get_text() for t in ax.texts)
+    # the echo carries the width, the onset reading was refused: that A dotted grey, T_AB the echo's
+    ax = Figure().subplots()
+    plot_averaged_passage(ax, t, level, t_entry_s=0.3e-3, t_exit_s=3.0e-3, t_echo_entry_s=0.5e-3,
+                          echo_carries=True)
+    dotted = [ln for ln in ax.lines if ln.get_linestyle() == ":"]
+    assert len(dotted) == 1 and dotted[0].get_xdata()[0] == pytest.approx(0.3)
+    labels = [s.get_text() for s in ax.get_legend().get_texts()]
+    assert any("A (entry onset, refused) 0.300 ms" in s for s in labels)
+    assert any("echo entry (carries the width) 0.500 ms" in s for s in labels)
+    assert any("measured T_AB 2.500 ms" in t.get_text() for t in ax.texts)
 
 
 # -- the summary -----------------------------------------------------------------------------------

@@ -20,6 +20,15 @@ band, so a delay is accepted only where bands that share no frequency agree on i
 carry energy one delay before each band's exit peak (:func:`entry_contrast_db`) — a beat, which rings
 after the exit, has none there.
 
+The entry is not always the weaker event: on HIT-SM MFS's 5° spalls the ball's entry strikes the
+structure as hard as its exit, and in the faster bands the *earlier* event is the passage's highest
+point, so nothing stands one delay before it. The delay is then an echo of two events of the passage
+when both are there, of comparable strength, at the same two instants in bands that share no
+frequency (:func:`balanced_pair_bands`). An echo of *one* event is not: a beat of two modes lives in
+the band that holds them, and the exit's own rebound or ringing after the strike is far weaker than
+the strike in the fast bands, where ringing decays soonest (simulated sub-resolution spalls: the later
+"event" 11–20 dB below the strike above 5 kHz, within 6 dB only in the 1–5 kHz bands).
+
 The delay runs from the entry's effective instant (the steepest de-stressing) to the exit's (the
 strike on the trailing edge); :meth:`diagnostics.events.FiniteBallMapping.offsets_m` with
 ``reference="echo"`` states what that means for the width.
@@ -69,6 +78,12 @@ class EchoSettings:
     min_entry_contrast_db : float > 0
         The averaged envelope one delay before the exit must clear the background by this much in the
         supporting bands (the entry is a real event before the exit, not a beat after it).
+    max_pair_imbalance_db : float > 0
+        ... or, where the earlier event is a band's strongest, both events must stand within this
+        many dB of each other, at the same two instants, in ``min_disjoint_bands`` bands sharing no
+        frequency (:func:`balanced_pair_bands`; 6 dB: HIT-SM MFS OR5's two events lie within 0.8–4.5 dB
+        of each other in every band from 1.4 to 22 kHz, a simulated strike's later ringing lies 11–20
+        dB below it above 5 kHz).
     n_bootstrap : int >= 20
         Passage resamples for the delay's interval.
     seed : int
@@ -85,6 +100,7 @@ class EchoSettings:
     min_corroborated_bands: int = 2
     corroboration_tolerance: float = 0.15
     min_entry_contrast_db: float = 6.0
+    max_pair_imbalance_db: float = 6.0
     n_bootstrap: int = 100
     seed: int = 0
 
@@ -98,7 +114,7 @@ class EchoSettings:
         if self.min_delay_fraction >= self.max_delay_fraction:
             raise ParameterError(f"EchoSettings.min_delay_fraction={self.min_delay_fraction!r} must be below "
                                  f"max_delay_fraction={self.max_delay_fraction!r}")
-        for name in ("min_band_periods", "z_min", "min_entry_contrast_db"):
+        for name in ("min_band_periods", "z_min", "min_entry_contrast_db", "max_pair_imbalance_db"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"EchoSettings.{name}={v!r} must be a finite number > 0")
@@ -144,6 +160,10 @@ class EchoEvents:
         Corroborable, and the entry-onset reading of the same passages agrees with it within
         ``corroboration_tolerance`` (set by :func:`diagnostics.events.impacts.locate_impacts`): it
         may carry a width (:func:`diagnostics.width.estimate_width_from_impacts`).
+    balanced_bands : int
+        Disjoint supporting bands that show both events within ``max_pair_imbalance_db`` of each other
+        at the same instants (:func:`balanced_pair_bands`); counted only where nothing stands one
+        delay before the exit (0 otherwise).
     """
 
     t_s: float | None
@@ -155,6 +175,7 @@ class EchoEvents:
     reason: str | None
     corroborable: bool = False
     corroborated: bool = False
+    balanced_bands: int = 0
 
     @property
     def usable(self) -> bool:
@@ -275,16 +296,76 @@ def entry_contrast_db(avg, delay, s: EchoSettings | None = None, *, smooth: int 
     """
     s = EchoSettings() if s is None else s
     avg = np.asarray(avg, float)
-    exit_pos = int(np.argmax(avg))
-    at = exit_pos - int(delay)
-    if at - smooth < 0:
-        return -math.inf
-    level = float(np.mean(avg[at - smooth: at + smooth + 1]))
     bg = float(np.percentile(avg, s.background_percentile))
-    return 10.0 * math.log10(max(level, 1e-300) / max(bg, 1e-300))
+    return _mean_db(avg, int(np.argmax(avg)) - int(delay), smooth, bg)
 
 
-def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, smooth: int = 1) -> EchoEvents:
+def _mean_db(avg, at, smooth, bg) -> float:
+    """Mean of ``avg`` over ``at ± smooth`` over ``bg``, dB (−inf outside the window)."""
+    if at - smooth < 0 or at + smooth >= avg.size:
+        return -math.inf
+    return 10.0 * math.log10(max(float(np.mean(avg[at - smooth: at + smooth + 1])), 1e-300) / max(bg, 1e-300))
+
+
+def balanced_pair_bands(avgs, fs, bands, support, delay, s: EchoSettings | None = None, *, lags=None,
+                        smooth: int = 1) -> int:
+    """How many bands sharing no frequency show two events ``delay`` apart, of comparable strength and
+    at the same two instants.
+
+    In each supporting band the strongest point of the averaged envelope is one event and the
+    stronger of the points one ``delay`` before and after it the other; the band counts when that
+    other clears the background by ``min_entry_contrast_db`` and lies within
+    ``max_pair_imbalance_db`` of the strongest. The counted bands must agree on where the earlier
+    event is (its position less the band's causal delay ``lags[k]``, samples): within
+    ``tolerance·delay`` plus the band's response time ``1/(f_hi − f_lo)`` and the smoothing of the
+    median over the counted bands — the same two events seen through every band, not each band's
+    own beat.
+
+    Parameters
+    ----------
+    avgs : sequence of (n,) arrays
+        Each band's averaged squared envelope.
+    fs : float
+        Sampling rate, Hz.
+    bands : sequence of (float, float)
+        The bands, Hz.
+    support : sequence of int
+        The bands that support the delay (:func:`echo_consensus`).
+    delay : int
+        The delay, samples.
+    lags : sequence of float, optional
+        Each band's causal filter delay, samples (default 0).
+
+    Returns
+    -------
+    int
+        The largest number of pairwise disjoint counted bands; 0 when any counted band places the
+        earlier event elsewhere.
+    """
+    s = EchoSettings() if s is None else s
+    lags = np.zeros(len(bands)) if lags is None else np.asarray(lags, float)
+    delay = int(delay)
+    counted = []  # (band, the earlier event less the band's delay, its timing tolerance), samples
+    for k in support:
+        a = np.asarray(avgs[k], float)
+        top = int(np.argmax(a))
+        bg = float(np.percentile(a, s.background_percentile))
+        peak = _mean_db(a, top, smooth, bg)
+        other, first = max((_mean_db(a, top - delay, smooth, bg), top - delay),
+                           (_mean_db(a, top + delay, smooth, bg), top))
+        if other >= s.min_entry_contrast_db and peak - other <= s.max_pair_imbalance_db:
+            rise = fs / (bands[k][1] - bands[k][0]) + smooth
+            counted.append((k, first - lags[k], max(2.0, s.tolerance * delay) + rise))
+    if not counted:
+        return 0
+    at = float(np.median([p for _, p, _ in counted]))
+    if any(abs(p - at) > tol for _, p, tol in counted):
+        return 0
+    return _disjoint_chain([bands[k] for k, _, _ in counted])
+
+
+def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, smooth: int = 1,
+                lags=None) -> EchoEvents:
     """Entry → exit delay from the echo in the passages' squared envelopes of several bands.
 
     Parameters
@@ -300,6 +381,8 @@ def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, sm
         Passage period, samples.
     smooth : int
         Half-width, samples, of the level read one delay before the exit.
+    lags : sequence of float, optional
+        Each band's causal filter delay, samples (:func:`balanced_pair_bands`; default 0).
 
     Returns
     -------
@@ -314,22 +397,27 @@ def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, sm
                           accepted=False, reason="no echo in the passages' envelopes")
     contrast = (float(np.median([entry_contrast_db(avgs[k], delay, s, smooth=smooth) for k in sup]))
                 if sup else -math.inf)
+    # where the earlier event is the strongest in some bands, nothing stands one delay before their
+    # peak: two events of comparable strength at the same instants in disjoint bands are the passage's
+    balanced = (balanced_pair_bands(avgs, fs, bands, sup, delay, s, lags=lags, smooth=smooth)
+                if contrast < s.min_entry_contrast_db else 0)
+    entry_seen = contrast >= s.min_entry_contrast_db or balanced >= s.min_disjoint_bands
     reason = None
-    if contrast < s.min_entry_contrast_db and n_disjoint >= s.min_corroborated_bands:
+    if not entry_seen and n_disjoint >= s.min_corroborated_bands:
         reason = (f"nothing comes {delay / fs * 1e3:.3g} ms before the exit (the level there is "
                   f"{contrast:.1f} dB over the background; need {s.min_entry_contrast_db:g} dB): the echo is "
                   "a beat of the exit's ringing, not an entry")
     elif n_disjoint < s.min_disjoint_bands:
         reason = (f"the echo at {delay / fs * 1e3:.3g} ms is carried by {n_disjoint} band(s) sharing no "
                   f"frequency; {s.min_disjoint_bands} needed (a beat of one band's modes is not an echo)")
-    corroborable = reason is not None and contrast >= s.min_entry_contrast_db and (
+    corroborable = reason is not None and entry_seen and (
         s.min_corroborated_bands <= n_disjoint < s.min_disjoint_bands)
     if corroborable:
         reason += ", or the entry-onset reading's agreement"
     if reason is not None and not corroborable:  # no interval for a delay that cannot carry a width
         return EchoEvents(t_s=delay / fs, t_ci_s=None, n_disjoint=n_disjoint,
                           bands_hz=tuple(tuple(bands[k]) for k in sup), entry_contrast_db=contrast,
-                          accepted=False, reason=reason)
+                          accepted=False, reason=reason, balanced_bands=balanced)
     # the delay's precision: re-read near the consensus delay in passage resamples of the disjoint bands
     rng = np.random.default_rng(s.seed)
     n_pass = windows[0].shape[0]
@@ -347,4 +435,5 @@ def locate_echo(windows, fs, bands, period, s: EchoSettings | None = None, *, sm
     lo, hi = min(lo, delay), max(hi, delay)
     return EchoEvents(t_s=delay / fs, t_ci_s=(float(lo) / fs, float(hi) / fs), n_disjoint=n_disjoint,
                       bands_hz=tuple(tuple(bands[k]) for k in sup), entry_contrast_db=contrast,
-                      accepted=reason is None, reason=reason, corroborable=corroborable)
+                      accepted=reason is None, reason=reason, corroborable=corroborable,
+                      balanced_bands=balanced)

@@ -835,8 +835,9 @@ def locate_impacts(x, fs, *, fault_frequency_hz, settings: ImpactSettings | None
     lead_k = chosen[int(np.argmin(np.abs(per_band - t_ab)))] if chosen else order[0]
     lead = readings[lead_k] if chosen else None
     lvl = wins[lead_k].mean(axis=0)
-    echo = None if s.echo is None else locate_echo(wins, fs, bands, period, s.echo,
-                                                   smooth=max(1, round(s.smoothing_s * fs)))
+    echo = None if s.echo is None else locate_echo(
+        wins, fs, bands, period, s.echo, smooth=max(1, round(s.smoothing_s * fs)),
+        lags=[_band_lag(float(fs), tuple(float(f) for f in b), s.smoothing_s) for b in bands])
     swell = lead is not None and _exit_is_a_swell(readings, bands, chosen, lead, t_ab * fs, n, fs, s)
     # the interval the bands agree on (checked below) runs to the lead band's exit peak; the faster
     # bands time that exit sooner, and then their median exit less the lead's onset is the estimate

@@ -15,7 +15,7 @@ __all__ = ["plot_averaged_passage"]
 def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s=None, t_echo_entry_s=None,
                           exit_from_hz: float | None = None, title: str = "",
                           level_label: str = "averaged level (a.u.)", legend: bool = True,
-                          sized: bool = True):
+                          sized: bool = True, echo_carries: bool = False):
     """Draw an averaged passage on ``ax``, with A, B and the documented entry-to-exit time.
 
     A real spall shows as a weak entry event followed by a strong exit impact; averaging the
@@ -46,6 +46,9 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
         Whether the diagnosis gave a width from these events. When it did not (the entry was refused:
         not separable, the estimators disagree, ...), A and B are drawn dotted and grey as the refused
         reading they are, without the measured-T_AB arrow.
+    echo_carries : bool
+        The width came from the echo delay while the entry-onset reading was refused: A is drawn as
+        the refused onset reading and the measured T_AB runs from the echo entry to B.
 
     Returns
     -------
@@ -58,19 +61,28 @@ def plot_averaged_passage(ax, t_s, level, *, t_entry_s, t_exit_s, t_documented_s
                          f"(got {t.shape}, {y.shape})")
     ms = 1e3
     ax.plot(t * ms, y, lw=0.9, color=palette.SIGNAL, label="averaged passage")
-    located = [v for v in (t_entry_s, t_exit_s) if v is not None and math.isfinite(v)]
+    def finite(v):
+        return v is not None and math.isfinite(v)
+
+    echo_carries = echo_carries and sized and finite(t_echo_entry_s)
     refused = "" if sized else ", refused"
     style = dict(lw=1.6) if sized else dict(lw=1.2, ls=":", color=palette.REFUSED)
-    if t_entry_s is not None and math.isfinite(t_entry_s):
-        ax.axvline(t_entry_s * ms, **{"color": palette.A, **style},
-                   label=f"A (entry{refused}) {t_entry_s * ms:.3f} ms")
-    if t_exit_s is not None and math.isfinite(t_exit_s):
+    if finite(t_entry_s):
+        # where the echo carries the width, the onset reading's A is the refused one
+        a_style, a_label = ((dict(lw=1.2, ls=":", color=palette.REFUSED), "A (entry onset, refused)")
+                            if echo_carries else ({"color": palette.A, **style}, f"A (entry{refused})"))
+        ax.axvline(t_entry_s * ms, **a_style, label=f"{a_label} {t_entry_s * ms:.3f} ms")
+    if finite(t_exit_s):
         timed = "" if exit_from_hz is None else f", bands ≥ {exit_from_hz / 1e3:.1f} kHz"
         ax.axvline(t_exit_s * ms, **{"color": palette.B, **style},
                    label=f"B (exit{timed}) {t_exit_s * ms:.3f} ms")
-    if t_echo_entry_s is not None and math.isfinite(t_echo_entry_s):
-        ax.axvline(t_echo_entry_s * ms, color=palette.A, lw=1.2, ls="--",
-                   label=f"echo entry {t_echo_entry_s * ms:.3f} ms")
+    if finite(t_echo_entry_s):
+        ax.axvline(t_echo_entry_s * ms, color=palette.A, lw=1.6 if echo_carries else 1.2, ls="--",
+                   label=f"echo entry{' (carries the width)' if echo_carries else ''} "
+                         f"{t_echo_entry_s * ms:.3f} ms")
+    if echo_carries:
+        t_entry_s = t_echo_entry_s
+    located = [v for v in (t_entry_s, t_exit_s) if finite(v)]
     if len(located) == 2 and sized:
         top = float(np.nanmax(y))
         ax.annotate("", xy=(t_exit_s * ms, top), xytext=(t_entry_s * ms, top),
