@@ -1,4 +1,6 @@
-"""MATLAB records (v4–v7): the CWRU and MFPT layouts, or a single vector with an optional rate."""
+"""MATLAB records (v4–v7): the CWRU and MFPT layouts, a single vector with an optional rate, or a
+signal inside structs (e.g. the Paderborn bearing data set's ``<record>.Y(k).Data``, named by
+``Y(k).Name``), picked by its path or its name."""
 
 from __future__ import annotations
 
@@ -73,12 +75,17 @@ def _read_mat(path: Path, *, column, channel, max_samples) -> _Raw:
     numeric = [n for n, (s, c) in shapes.items() if c not in ("struct", "cell", "char", "object",
                                                               "sparse", "function_handle")]
     vectors = [n for n in numeric if int(np.prod(shapes[n][0])) >= 2]
+    nested = [n for n, (_, c) in shapes.items() if c in ("struct", "cell")]
+    if column is not None and str(column) not in shapes and nested:
+        return _read_nested(path, load(nested), column=str(column), channel=channel, have=have)
     if column is not None:
         name = str(column)
         if name not in shapes:
             raise InputFileError(f"variable {name!r} not in the file; it has: {have}", path=path)
     elif len(vectors) == 1:
         name = vectors[0]
+    elif not vectors and nested:
+        return _read_nested(path, load(nested), column=None, channel=channel, have=have)
     else:
         raise InputFileError("no CWRU (X###_DE_time) or MFPT (struct 'bearing') variables and no single "
                              f"signal vector; the file has: {have}; pick one with column=NAME", path=path)
@@ -95,6 +102,84 @@ def _read_mat(path: Path, *, column, channel, max_samples) -> _Raw:
         if v is not None:
             fs.append((v, f"variable {fs_vars[0]!r}"))
     return _Raw(signal=x, channel=chan, format="mat", fs=fs, sample_format=dtype)
+
+
+#: Fields whose text names the signal beside it in a struct (Paderborn: ``Y(k).Name``).
+_LABEL_FIELDS = ("Name", "name", "Label", "label", "Channel", "channel")
+#: Structs and cells are searched this deep for signals.
+_MAX_DEPTH = 8
+
+
+def _struct_signals(mat, names):
+    """Every numeric array of two or more samples inside the struct/cell variables ``names`` of a
+    loaded ``mat``: ``[(path, label, array, rate)]``, ``path`` in MATLAB's notation
+    (``rec.Y(3).Data``, 1-based indices of struct arrays and cells), ``label`` the text of a sibling
+    name field or None, ``rate`` ``(Hz, path)`` of a sibling sampling-rate field (:data:`_FS_NAMES`)
+    or of an enclosing struct's, else None."""
+    found = []
+
+    def walk(obj, path, label, rate, depth):
+        if depth > _MAX_DEPTH:
+            return
+        if isinstance(obj, np.ndarray) and obj.dtype.kind in "iuf":
+            if obj.size >= 2:
+                found.append((path, label, obj, rate))
+            return
+        if isinstance(obj, np.ndarray) and obj.dtype == object:
+            flat = obj.reshape(-1)
+            for i, item in enumerate(flat):
+                walk(item, f"{path}({i + 1})" if flat.size > 1 else path, label, rate, depth + 1)
+            return
+        fields = getattr(obj, "_fieldnames", None)
+        if not fields:
+            return
+        texts = [np.asarray(getattr(obj, f)) for f in _LABEL_FIELDS if f in fields]
+        label = next((str(t.reshape(-1)[0]) for t in texts if t.dtype.kind in "US" and t.size), label)
+        for f in _FS_NAMES:
+            if f in fields and (v := _scalar(getattr(obj, f))) is not None and v > 0:
+                rate = (v, f"{path}.{f}")
+                break
+        for f in fields:
+            if f not in _LABEL_FIELDS and f not in _FS_NAMES:
+                walk(getattr(obj, f), f"{path}.{f}", label, rate, depth + 1)
+
+    for n in names:
+        walk(mat[n], n, None, None, 0)
+    return found
+
+
+def _describe(signals) -> str:
+    return "; ".join(f"{p}{f' ({lab!r})' if lab else ''} {'x'.join(map(str, a.shape))}"
+                     for p, lab, a, _ in signals[:12]) + (f"; … {len(signals) - 12} more" if len(signals) > 12
+                                                      else "")
+
+
+def _read_nested(path, mat, *, column, channel, have) -> _Raw:
+    """The signal inside the file's structs or cells that ``column`` names (its path, its path without
+    the variable's name, or the name field beside it), or the only one there is."""
+    signals = _struct_signals(mat, [k for k in mat if not k.startswith("__")])
+    if not signals:
+        raise InputFileError(f"no numeric signal inside the file's structs or cells; the file has: {have}",
+                             path=path)
+    if column is None:
+        if len(signals) > 1:
+            raise InputFileError(f"several signals inside structs: {_describe(signals)}; pick one with "
+                                 "column=PATH or its name", path=path)
+        chosen = signals
+    else:
+        chosen = [s for s in signals if column in (s[0], s[0].split(".", 1)[-1], s[1])]
+        if not chosen:
+            raise InputFileError(f"no signal {column!r} in the file; inside its structs: "
+                                 f"{_describe(signals)}", path=path)
+        if len(chosen) > 1:
+            raise InputFileError(f"{len(chosen)} signals match {column!r}: {_describe(chosen)}; give the "
+                                 "path", path=path)
+    where, label, arr, rate = chosen[0]
+    vec, chan = _as_vector(arr, name=where, channel=channel, path=path, what="signal")
+    x, _, dtype = _to_float64(vec, path=path, name=where)
+    info = [f"signal {where}" + (f" ({label})" if label else "") + " inside the file's structs"]
+    fs = [] if rate is None else [(rate[0], f"field {rate[1]}")]
+    return _Raw(signal=x, channel=chan, format="mat", fs=fs, sample_format=dtype, info=info)
 
 
 def _scalar(v):

@@ -29,6 +29,7 @@ FLAGS = ("--fs", "--rpm", "--shaft-hz", "--bearing", "--column", "--channel", "-
          "WAV has 2 channels; choose one with --channel 0..1"),
         ("chosen by index (channel=N)", "chosen by index (--channel N)"),
         ("pick one with column=NAME|INDEX", "pick one with --column NAME|INDEX"),
+        ("pick one with column=PATH or its name", "pick one with --column PATH or its name"),
         ("x.csv exists; use force=True to overwrite it or choose another path",
          "x.csv exists; use --force to overwrite it or choose another --out"),
         # a parameter given with its value is the user's value, not an instruction: left alone

@@ -629,6 +629,53 @@ def test_mat_mfpt_layout(tmp_path):
         load_recording(p)
 
 
+def _paderborn_like(path, vib, current):
+    """A record laid out as the Paderborn bearing data set's: one struct whose ``Y`` is a struct array
+    of measured channels, each with a ``Name``, its ``Data`` (1, n) and a ``Raster`` label."""
+    y = np.zeros((1, 3), dtype=[("Name", "O"), ("Data", "O"), ("Raster", "O")])
+    y[0, 0] = ("force", np.ones((1, 100)), "Mech_4kHz")
+    y[0, 1] = ("phase_current_1", current[None, :], "HostService")
+    y[0, 2] = ("vibration_1", vib[None, :], "HostService")
+    rec = np.zeros((1, 1), dtype=[("Y", "O"), ("Info", "O")])
+    rec[0, 0] = (y, "info")
+    scipy.io.savemat(path, {"N15_M07_F10_KA01_1": rec})
+
+
+def test_mat_signal_inside_structs_by_name_or_path(tmp_path):
+    p = tmp_path / "KA01_1.mat"
+    vib, current = _sine(640), -_sine(640)
+    _paderborn_like(p, vib, current)
+    # several signals: the message lists them by path, with their names and shapes
+    with pytest.raises(InputFileError, match=r"several signals inside structs: "
+                                             r"N15_M07_F10_KA01_1\.Y\(1\)\.Data \('force'\) 1x100; "
+                                             r".*Y\(3\)\.Data \('vibration_1'\) 1x640; pick one"):
+        load_recording(p, fs=64000)
+    for column in ("vibration_1", "N15_M07_F10_KA01_1.Y(3).Data", "Y(3).Data"):
+        rec = load_recording(p, fs=64000, column=column)
+        np.testing.assert_array_equal(rec.signal, vib)
+        assert rec.channel == "N15_M07_F10_KA01_1.Y(3).Data"
+        assert any("vibration_1" in line for line in rec.info)
+    np.testing.assert_array_equal(load_recording(p, fs=64000, column="phase_current_1").signal, current)
+    with pytest.raises(InputFileError, match=r"no signal 'vibration_2' in the file; inside its structs: "):
+        load_recording(p, fs=64000, column="vibration_2")
+    with pytest.raises(InputFileError, match="does not state its sampling rate"):
+        load_recording(p, column="vibration_1")
+
+
+def test_mat_single_signal_in_a_struct_with_its_rate(tmp_path):
+    p = tmp_path / "s.mat"
+    x = _sine(300)
+    scipy.io.savemat(p, {"rec": {"signal": x, "fs": 25600.0, "label": "DE accelerometer"}})
+    rec = load_recording(p)
+    np.testing.assert_array_equal(rec.signal, x)
+    assert rec.fs_hz == 25600.0 and rec.fs_source == "field rec.fs"
+    with pytest.raises(InputFileError, match=r"disagrees with 25600 Hz from field rec\.fs"):
+        load_recording(p, fs=20000)
+    scipy.io.savemat(p, {"rec": {"note": "empty", "n": 3.0}})
+    with pytest.raises(InputFileError, match="no numeric signal inside the file's structs"):
+        load_recording(p, fs=1000)
+
+
 def test_mat_generic_and_missing_variables(tmp_path):
     p = tmp_path / "g.mat"
     scipy.io.savemat(p, {"vib": _sine(50), "fs": 2000.0})

@@ -20,7 +20,7 @@ _FLAGS = [
     (re.compile(r"\b(pass|drop) fs(_hz)?\b"), r"\1 --fs"),
     (re.compile(r"\bdrop shaft_speed_hz\b"), "drop --rpm/--shaft-hz"),
     (re.compile(r"\bbearing=(6307\|6205\|mfpt\|PATH\.json|PATH\.json)"), r"--bearing \1"),
-    (re.compile(r"\bcolumn=(NAME\|INDEX|NAME|INDEX|KEY)\b"), r"--column \1"),
+    (re.compile(r"\bcolumn=(NAME\|INDEX|NAME|INDEX|KEY|PATH)\b"), r"--column \1"),
     (re.compile(r"\bchannel=(N\b|\d+\.\.)"), r"--channel \1"),
     (re.compile(r"\buse force=True to overwrite it or choose another path\b"),
      "use --force to overwrite it or choose another --out"),
