@@ -24,7 +24,7 @@ from diagnostics.faults import identify_fault
 from diagnostics.kurtogram import band_spectra, select_band, ses_columns, shares_bank
 from diagnostics.med import med
 from diagnostics.prewhiten import cepstrum_prewhiten
-from diagnostics.results import Diagnosis, DiagnosisStages, Passage
+from diagnostics.results import UNNAMED_COMB_VERDICT, Diagnosis, DiagnosisStages, Passage
 from diagnostics.validation import clipping_near_events, validate_record
 from diagnostics.verdicts import Reason, VerdictPolicy
 from diagnostics.width import ENVELOPE_METHODS, estimate_width, estimate_width_from_impacts
@@ -201,13 +201,17 @@ class DiagnosisPipeline:
             named = fid.fault_type if fid.fault_type != "none" else det.strongest
             detection = dict(fault_statistic=det.statistics[named], fault_p_value=det.p_values[named],
                              fault_threshold=1.0)
+            # a comb the test passes but the identification did not name is said, not hidden
+            unnamed = [k for k in det.detected if k != fid.fault_type]
             if fid.fault_type != "none" and not det.is_detected(fid.fault_type):
                 notes.append(det.note(fid.fault_type))
                 fid = dataclasses.replace(fid, fault_type="none", frequency_hz=None,
                                           expected_frequency_hz=None, slip=None, frequency_std_hz=None)
                 stages["fault"] = fid
+                if unnamed:
+                    notes.append(_unnamed_comb_note(det, unnamed[0]))
             elif fid.fault_type == "none":
-                notes.append(det.note())
+                notes.append(_unnamed_comb_note(det, unnamed[0]) if unnamed else det.note())
         common = dict(
             file=None if file is None else str(file), fs_hz=fs, n_samples=int(sig.size),
             shaft_speed_hz=vr.shaft_speed_hz, bearing=vr.bearing.to_dict(), fault_type=fid.fault_type,
@@ -220,6 +224,8 @@ class DiagnosisPipeline:
             kind = fid.fault_type.replace("_", " ")
             if fid.fault_type == "none":
                 code, verdict = "no_fault", "No width: no bearing fault found"
+                if c.detection is not None and stages["detection"].detected:
+                    verdict = UNNAMED_COMB_VERDICT
             else:
                 code = "not_outer_race"
                 verdict = f"No width: the fault found is {kind}, not an outer-race spall"
@@ -400,6 +406,16 @@ def _plain_copy(value):
     if isinstance(value, list | tuple):
         return type(value)(_plain_copy(v) for v in value)
     return value
+
+
+def _unnamed_comb_note(det, kind: str) -> str:
+    """The note for a comb the detection test passes but the identification did not name."""
+    c = det.combs[kind]
+    name = kind.replace("_", " ")
+    article = "an" if name[0] in "aeiou" else "a"
+    return (f"the detection test does find {article} {name} comb at {c.frequency_hz:.1f} Hz "
+            f"(p = {det.p_values[kind]:.2g}, statistic {det.statistics[kind]:.2f}) that the band "
+            "analysis did not name: a bearing fault is likely, but its type is not settled")
 
 
 def _path_note(path: str, verdict: str) -> str:

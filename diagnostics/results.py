@@ -8,7 +8,12 @@ import numpy as np
 
 from spall_core.jsonsafe import json_safe
 
-__all__ = ["Diagnosis", "DiagnosisStages", "Passage"]
+__all__ = ["UNNAMED_COMB_VERDICT", "Diagnosis", "DiagnosisStages", "Passage"]
+
+#: The verdict where the detection test passes a fault comb that the band analysis did not name (the
+#: notes name it): no type is reported, but "no fault" would say more than the test does.
+UNNAMED_COMB_VERDICT = ("No width: no bearing fault type confirmed (the detection test finds a comb the "
+                        "band analysis did not name; see the notes)")
 
 
 def _f(v):
@@ -174,6 +179,8 @@ class Diagnosis:
         """The answer in one line: the width, or in plain words why there is none."""
         kind = self.fault_type.replace("_", " ")
         if self.fault_type == "none":
+            if self.verdict == UNNAMED_COMB_VERDICT:
+                return "no bearing fault type confirmed — a fault comb is significant (see the notes)"
             return "no bearing fault found"
         if self.fault_type != "outer_race":
             return f"{kind} fault found — no spall width (sizing is for outer-race spalls only)"

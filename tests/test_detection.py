@@ -284,3 +284,18 @@ def test_content_below_the_searched_bands_does_not_dilute_the_share(kind):
 
     d = detect_fault(y, FS, fault_frequencies_hz=get_bearing("6307").fault_frequencies_hz(rec.shaft_speed_hz))
     assert d.is_detected("outer_race")
+
+
+def test_a_passed_comb_nobody_named_is_not_reported_as_no_fault():
+    """A white-noise record is "no bearing fault found"; the same diagnosis whose verdict is the
+    unnamed-comb one (the test passes a comb the band analysis did not name) says so in its headline."""
+    import dataclasses
+
+    from diagnostics.results import UNNAMED_COMB_VERDICT
+
+    x = np.random.default_rng(5).standard_normal(8192)
+    d = DiagnosisPipeline().run(x, FS, shaft_speed_hz=25.0, bearing="6307", warn=False)
+    assert d.fault_type == "none" and d.headline() == "no bearing fault found"
+    assert d.stages.detection.detected == () and d.verdict != UNNAMED_COMB_VERDICT
+    unnamed = dataclasses.replace(d, verdict=UNNAMED_COMB_VERDICT)
+    assert unnamed.headline().startswith("no bearing fault type confirmed — a fault comb is significant")

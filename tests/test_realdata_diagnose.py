@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from diagnostics.pipeline import DiagnosisPipeline
+from diagnostics.results import UNNAMED_COMB_VERDICT
 from spall_io.reading import load_recording
 
 pytestmark = pytest.mark.realdata
@@ -71,6 +72,24 @@ def test_hit_outer_race_is_detected(real_data_dir, name):
 
 def test_hit_inner_race_is_not_outer_race(real_data_dir):
     assert _hit(real_data_dir, "IR8_1200.mat").fault_type != "outer_race"
+
+
+def test_a_comb_the_test_passes_but_nobody_named_is_said(real_data_dir):
+    """The first 1.28 s of HIT-SM OR5_1200: the band analysis names the outer race, which misses the
+    1 % level (p = 0.011), while the test passes the inner-race comb (whose every second line is
+    every third of the 6205's BPFO). No type is reported, and the answer says a comb is significant
+    rather than "no bearing fault found"; the notes name both."""
+    rec = load_recording(real_data_dir / "hit_sm_mfs" / "OR5_1200.mat", fs=51200.0, shaft_speed_hz=20.0,
+                         bearing="6205")
+    d = PIPE.run(rec.signal[: rec.signal.size // 4], rec.fs_hz, shaft_speed_hz=20.0, bearing="6205",
+                 warn=False)
+    assert d.fault_type == "none" and d.verdict_code == "no_fault" and d.width_mm is None
+    assert d.verdict == UNNAMED_COMB_VERDICT
+    assert d.headline().startswith("no bearing fault type confirmed")
+    assert any(n.startswith("strongest candidate: outer race") for n in d.notes)
+    assert any(n.startswith("the detection test does find an inner race comb") for n in d.notes)
+    # the healthy files keep the plain answer
+    assert _hit(real_data_dir, "Normal_1200.mat").headline() == "no bearing fault found"
 
 
 def test_cwru_healthy_is_none(real_data_dir):
