@@ -186,6 +186,7 @@ class DiagnosisPipeline:
         notes = list(vr.notes)
         warnings = list(vr.warnings)
         detection = {}
+        unnamed = []  # combs the detection test passes that the identification did not name
         if c.detection is not None:
             det = detect_fault(sig, fs, fault_frequencies_hz=ff, settings=c.detection,
                                spectra=raw_spectra)
@@ -223,9 +224,8 @@ class DiagnosisPipeline:
         if fid.fault_type != "outer_race":
             kind = fid.fault_type.replace("_", " ")
             if fid.fault_type == "none":
-                code, verdict = "no_fault", "No width: no bearing fault found"
-                if c.detection is not None and stages["detection"].detected:
-                    verdict = UNNAMED_COMB_VERDICT
+                code = "no_fault"
+                verdict = UNNAMED_COMB_VERDICT if unnamed else "No width: no bearing fault found"
             else:
                 code = "not_outer_race"
                 verdict = f"No width: the fault found is {kind}, not an outer-race spall"

@@ -34,6 +34,7 @@ import numpy as np
 
 from diagnostics import _fft
 from diagnostics._checks import check_fs
+from diagnostics.filters import butter_sos, sosfiltfilt
 from spall_core.bearing import BearingGeometry, get_bearing
 from spall_core.errors import ClippingWarning, InputFileError, ParameterError, SignalError
 
@@ -396,13 +397,11 @@ def remove_wander(x, fs: float, cutoff_hz: float, *, ratio: float = 1.0) -> tupl
     Below half the cage frequency no bearing mechanism makes vibration: what lies there is the
     sensor's or the mounting's — an ICP settling transient, cable or base motion, a DC-coupled
     channel's wander. When its rms exceeds ``ratio`` × the rms of the rest it is removed by a
-    zero-phase 4th-order Butterworth high-pass (``scipy.signal.sosfiltfilt``: no event shifts in
-    time). Large, it would otherwise make the circular transforms of the later stages see a step
+    zero-phase 4th-order Butterworth high-pass (:func:`diagnostics.filters.sosfiltfilt`: no event
+    shifts in time). Large, it would otherwise make the circular transforms of the later stages see a step
     where the record wraps (a 30× settling transient moved HIT-SM OR5_1200's width by 8 %). A record
     without such content is returned as it came, so its numbers do not move.
     """
-    from scipy.signal import butter, sosfiltfilt
-
     a = np.asarray(x, dtype=np.float64)
     if not 0 < cutoff_hz < 0.5 * fs or a.size <= 15:  # 15: sosfiltfilt's padding of two sections
         return a, None
@@ -412,7 +411,7 @@ def remove_wander(x, fs: float, cutoff_hz: float, *, ratio: float = 1.0) -> tupl
     k = min(p.size, int(np.ceil(2.0 * cutoff_hz * a.size / fs)) + 1)
     if p[1:k].sum() <= 0.25 * ratio**2 * p[k:].sum():
         return a, None
-    high = sosfiltfilt(butter(4, cutoff_hz, "highpass", fs=fs, output="sos"), a)
+    high = sosfiltfilt(butter_sos(4, cutoff_hz, "highpass", fs), a)
     low_rms = float(np.sqrt(np.mean((a - high) ** 2)))
     rest_rms = float(np.sqrt(np.mean(high**2)))
     if not low_rms > ratio * rest_rms:
